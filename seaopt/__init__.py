@@ -1,0 +1,37 @@
+"""seaopt: optimisation-based tuning of DOB torque controllers for series-elastic actuators."""
+
+from .controller import BUTTERWORTH2 as BUTTERWORTH2
+from .controller import Design as Design
+from .controller import QFilter as QFilter
+from .errors import ProblemFileError as ProblemFileError
+from .errors import SeaoptError as SeaoptError
+from .errors import ValidationError as ValidationError
+from .model import TABLE1 as TABLE1
+from .model import Load as Load
+from .model import SEAParams as SEAParams
+from .model import lumped_actuator as lumped_actuator
+from .model import three_body_actuator as three_body_actuator
+from .requirements import Requirements as Requirements
+from .responses import MAPS as MAPS
+from .responses import LoopSpec as LoopSpec
+from .responses import frequency_response as frequency_response
+
+__all__ = [
+    "BUTTERWORTH2",
+    "Design",
+    "QFilter",
+    "ProblemFileError",
+    "SeaoptError",
+    "ValidationError",
+    "TABLE1",
+    "Load",
+    "SEAParams",
+    "lumped_actuator",
+    "three_body_actuator",
+    "Requirements",
+    "MAPS",
+    "LoopSpec",
+    "frequency_response",
+]
+
+__version__ = "0.1.0"

@@ -1,0 +1,148 @@
+"""Feedforward + PD + disturbance-observer controller (formulation.md section 2).
+
+    u_c  = lambda r + K_p (r - y_m) - K_d s y_m
+    dhat = Q (P_n^-1 y_m - u)
+    u    = u_c - dhat
+
+``Q`` is a unit-DC-gain low-pass of cut-off ``omega_c``. Its polynomials are
+written with ``+`` and ``*`` only, so ``omega_c`` may be a CasADi symbol.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from .errors import ValidationError
+from .model import Actuator, check_nonnegative, check_positive
+from .poly import Coeffs, real_coeffs
+
+__all__ = [
+    "Design",
+    "QFilter",
+    "BUTTERWORTH2",
+    "relative_degree",
+    "check_proper",
+    "feedforward_gain",
+]
+
+FilterKind = Literal["butterworth", "binomial"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Design:
+    """Controller tunables.
+
+    Parameters
+    ----------
+    Kp : float
+        Proportional gain on the torque error [-], >= 0.
+    Kd : float
+        Derivative gain on the measured torque [s], >= 0.
+    wc : float
+        Cut-off frequency of the DOB filter ``Q`` [rad/s], > 0.
+    """
+
+    Kp: float
+    Kd: float
+    wc: float
+
+    def __post_init__(self) -> None:
+        check_nonnegative("design", "Kp", self.Kp, "-")
+        check_nonnegative("design", "Kd", self.Kd, "s")
+        check_positive("design", "wc", self.wc, "rad/s")
+
+    def as_dict(self) -> dict[str, float]:
+        """``{"Kp": ..., "Kd": ..., "wc": ...}``."""
+        return {"Kp": self.Kp, "Kd": self.Kd, "wc": self.wc}
+
+
+@dataclass(frozen=True, kw_only=True)
+class QFilter:
+    """Shape of the DOB low-pass ``Q(s)``, unit DC gain by construction.
+
+    Parameters
+    ----------
+    kind : {"butterworth", "binomial"}
+        Butterworth ``1 / B_m(s / omega_c)`` or binomial ``(omega_c / (s + omega_c))^m``.
+    order : int
+        Filter order ``m`` >= 1 (its relative degree).
+
+    Examples
+    --------
+    >>> BUTTERWORTH2.den(100.0)
+    [1.0, 141.4213562373095, 10000.0]
+    """
+
+    kind: FilterKind = "butterworth"
+    order: int = 2
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("butterworth", "binomial"):
+            raise ValidationError(
+                f"`filter.kind` must be 'butterworth' or 'binomial', got {self.kind!r}"
+            )
+        if isinstance(self.order, bool) or not isinstance(self.order, int) or not 1 <= self.order <= 8:
+            raise ValidationError(f"`filter.order` must be an integer in [1, 8], got {self.order!r}")
+
+    def normalised(self) -> list[float]:
+        """Denominator of ``Q`` at ``omega_c = 1``, highest power first, constant exactly 1."""
+        m = self.order
+        if self.kind == "binomial":
+            c = [float(math.comb(m, k)) for k in range(m + 1)]
+        else:
+            k = np.arange(1, m + 1)
+            poles = np.exp(1j * np.pi * (2 * k + m - 1) / (2 * m))
+            c = list(np.real(np.poly(poles)))
+        c[0], c[-1] = 1.0, 1.0
+        return [float(v) for v in c]
+
+    def den(self, wc: Any) -> Coeffs:
+        """Denominator of ``Q`` at cut-off ``wc``: ``sum_k c_k wc^k s^(m-k)``."""
+        out: Coeffs = []
+        power: Any = 1.0
+        for c in self.normalised():
+            out.append(c * power)
+            power = power * wc
+        return out
+
+    def num(self, wc: Any) -> Coeffs:
+        """Numerator of ``Q``: the denominator's constant term, so ``Q(0) = 1`` exactly."""
+        return [self.den(wc)[-1]]
+
+    def complement_num(self, wc: Any) -> Coeffs:
+        """Numerator of ``1 - Q`` over the same denominator; its constant term is exactly 0."""
+        d = self.den(wc)
+        return d[:-1] + [0.0]
+
+
+BUTTERWORTH2 = QFilter(kind="butterworth", order=2)
+
+
+def relative_degree(num: Any, den: Any) -> int:
+    """``deg(den) - deg(num)`` of a rational function with numeric coefficients."""
+    return (len(real_coeffs(den)) - 1) - (len(real_coeffs(num)) - 1)
+
+
+def check_proper(filt: QFilter, act: Actuator) -> None:
+    """Reject a ``Q`` whose relative degree makes ``Q P_n^-1`` improper.
+
+    Raises
+    ------
+    ValidationError
+        If ``filt.order`` is below the relative degree of ``P_n``.
+    """
+    r = relative_degree(act.torque_num, act.den)
+    if filt.order < r:
+        raise ValidationError(
+            f"`filter.order` must be >= {r} (the relative degree of P_n) so that Q P_n^-1 is "
+            f"proper, got {filt.order}"
+        )
+
+
+def feedforward_gain(act: Actuator) -> float:
+    """``lambda = 1 / P_n(0)``: unit nominal DC gain from reference to torque."""
+    return float(act.den[-1]) / float(act.torque_num[-1])

@@ -1,0 +1,143 @@
+"""Polynomial helpers that work on plain floats and on CasADi symbols alike.
+
+Coefficients are Python lists, highest power first (numpy's convention). The
+functions use only ``+`` and ``*`` so that one definition of a polynomial
+serves the numpy, CasADi and rational evaluators.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+__all__ = ["polymul", "polyadd", "polyscale", "polyval", "strip_origin", "real_coeffs", "Rational"]
+
+Coeffs = list[Any]
+
+
+def polymul(*polys: Sequence[Any]) -> Coeffs:
+    """Product of polynomials given as coefficient sequences (highest first)."""
+    out: Coeffs = [1.0]
+    for p in polys:
+        prod: Coeffs = [0.0] * (len(out) + len(p) - 1)
+        for i, a in enumerate(out):
+            for j, b in enumerate(p):
+                prod[i + j] = prod[i + j] + a * b
+        out = prod
+    return out
+
+
+def polyadd(*polys: Sequence[Any]) -> Coeffs:
+    """Sum of polynomials given as coefficient sequences (highest first)."""
+    n = max(len(p) for p in polys)
+    out: Coeffs = [0.0] * n
+    for p in polys:
+        offset = n - len(p)
+        for i, c in enumerate(p):
+            out[offset + i] = out[offset + i] + c
+    return out
+
+
+def polyscale(p: Sequence[Any], k: Any) -> Coeffs:
+    """Polynomial ``k * p``."""
+    return [k * c for c in p]
+
+
+def polyval(p: Sequence[Any], s: Any) -> Any:
+    """Evaluate ``p`` at ``s`` by Horner's rule (``s`` may be an array or a symbol pair)."""
+    acc: Any = p[0]
+    for c in p[1:]:
+        acc = acc * s + c
+    return acc
+
+
+def strip_origin(p: Sequence[Any]) -> Coeffs:
+    """Divide ``p`` by ``s``; its constant coefficient must be exactly zero.
+
+    Raises
+    ------
+    ValueError
+        If the constant coefficient is a number other than zero.
+    """
+    last = p[-1]
+    if isinstance(last, (int, float, np.floating)) and last != 0.0:
+        raise ValueError(f"polynomial has no root at the origin (constant term {last!r})")
+    return list(p[:-1])
+
+
+def real_coeffs(p: Sequence[Any]) -> np.ndarray:
+    """Coefficients as a float array with leading exact zeros removed."""
+    arr = np.asarray([float(c) for c in p], dtype=float)
+    nz = np.flatnonzero(arr)
+    return arr[nz[0]:] if nz.size else np.zeros(1)
+
+
+class Rational:
+    """A ratio of real polynomials, kept unreduced, for exact limits at ``s = 0``.
+
+    Only ``+ - * /`` are needed: the closed-loop formulas build their rational
+    forms with them. Exact zeros propagate through products and sums, so the
+    DC limit of a map with a removable singularity at the origin (a free load)
+    is read off its lowest-order coefficients without dividing 0/0.
+    """
+
+    __slots__ = ("num", "den")
+
+    def __init__(self, num: Sequence[Any], den: Sequence[Any] = (1.0,)) -> None:
+        self.num = np.asarray([float(c) for c in num])
+        self.den = np.asarray([float(c) for c in den])
+
+    @staticmethod
+    def lift(x: Any) -> Rational:
+        return x if isinstance(x, Rational) else Rational([x])
+
+    def __add__(self, other: Any) -> Rational:
+        o = Rational.lift(other)
+        num = np.polyadd(np.polymul(self.num, o.den), np.polymul(o.num, self.den))
+        return Rational(num, np.polymul(self.den, o.den))
+
+    __radd__ = __add__
+
+    def __neg__(self) -> Rational:
+        return Rational(-self.num, self.den)
+
+    def __sub__(self, other: Any) -> Rational:
+        return self + (-Rational.lift(other))
+
+    def __rsub__(self, other: Any) -> Rational:
+        return Rational.lift(other) - self
+
+    def __mul__(self, other: Any) -> Rational:
+        o = Rational.lift(other)
+        return Rational(np.polymul(self.num, o.num), np.polymul(self.den, o.den))
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, other: Any) -> Rational:
+        o = Rational.lift(other)
+        return Rational(np.polymul(self.num, o.den), np.polymul(self.den, o.num))
+
+    def __rtruediv__(self, other: Any) -> Rational:
+        return Rational.lift(other) / self
+
+    def limit_at_origin(self) -> float:
+        """``lim_{s -> 0}`` of the ratio: 0, a finite value, or ``inf`` (signed)."""
+        kn = _origin_order(self.num)
+        kd = _origin_order(self.den)
+        if kn > kd:
+            return 0.0
+        a = self.num[len(self.num) - 1 - kn]
+        b = self.den[len(self.den) - 1 - kd]
+        if kn == kd:
+            return float(a / b)
+        return float(np.copysign(np.inf, a / b))
+
+
+def _origin_order(p: np.ndarray) -> int:
+    """Multiplicity of the root at ``s = 0`` (exact zeros only)."""
+    nz = np.flatnonzero(p[::-1])
+    if nz.size == 0:
+        raise ZeroDivisionError("identically zero polynomial")
+    return int(nz[0])

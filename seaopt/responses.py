@@ -1,0 +1,283 @@
+"""Closed-loop maps of the PD + DOB torque loop, written once (formulation.md section 3).
+
+Each map is one function of a :class:`Factors` record: the plant, the
+nominal model, the filter and the PD law as *values* of some arithmetic type.
+Three evaluators supply those values:
+
+- :func:`frequency_response` - numpy complex arrays on a frequency grid;
+- :func:`casadi_map` - CasADi ``(re, im)`` pairs (:class:`seaopt.cx.Cx`),
+  symbolic in ``Kp, Kd, wc``, the load and the frequency;
+- :func:`dc_value` - unreduced rational functions (:class:`seaopt.poly.Rational`),
+  for exact DC limits where a free load makes the maps 0/0 at ``s = 0``.
+
+A fourth, independent route (the block diagram in python-control) lives in
+:mod:`seaopt.systems`; the tests hold all of them to each other.
+
+The return difference is written ``D = (1 - Q) + P (Q / P_n + C)`` rather
+than ``1 + delta Q + P C``: the two are equal, but every term of the former
+vanishes like ``s`` at the origin for a free load, so nothing cancels there.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .controller import Design, QFilter, check_proper, feedforward_gain
+from .cx import Cx
+from .model import Actuator, Load, loaded_plant
+from .poly import Rational, polyadd, polymul, polyval
+
+__all__ = [
+    "MAPS",
+    "LoopSpec",
+    "Factors",
+    "build_factors",
+    "MAP_FUNCTIONS",
+    "frequency_response",
+    "frequency_responses",
+    "casadi_map",
+    "dc_value",
+    "characteristic_polynomial",
+]
+
+#: Names of the closed-loop maps, in a fixed order.
+MAPS = ("H_ry", "H_dy", "H_ny", "H_ru", "H_qly", "L")
+
+
+@dataclass(frozen=True)
+class LoopSpec:
+    """Structure of the loop, independent of the tunables and the load.
+
+    Parameters
+    ----------
+    actuator : Actuator
+        The plant being controlled (lumped, or three-body for robustness checks).
+    nominal : Actuator
+        The model inside the DOB (``P_n``) and the feedforward; usually the lumped one.
+    filt : QFilter
+        Shape of ``Q``.
+    """
+
+    actuator: Actuator
+    nominal: Actuator
+    filt: QFilter
+
+    def __post_init__(self) -> None:
+        check_proper(self.filt, self.nominal)
+
+    @property
+    def lam(self) -> float:
+        """Feedforward gain ``lambda = 1 / P_n(0)``."""
+        return feedforward_gain(self.nominal)
+
+
+@dataclass(frozen=True)
+class Factors:
+    """The building blocks of every map, as values of one arithmetic type.
+
+    ``P`` is the loaded plant (``P_n``-like for the nominal loop), ``Pact`` the
+    load-locked actuator, ``Pql`` the load-motion-to-torque map, ``Sq = 1 - Q``
+    and ``gain = lambda + K_p``.
+    """
+
+    P: Any
+    Pn: Any
+    Pact: Any
+    Pql: Any
+    Q: Any
+    Sq: Any
+    C: Any
+    gain: Any
+
+
+Ratio = Callable[[Sequence[Any], Sequence[Any]], Any]
+
+
+def build_factors(
+    spec: LoopSpec, ratio: Ratio, Kp: Any, Kd: Any, wc: Any, load: tuple[Any, Any] | None
+) -> Factors:
+    """Assemble :class:`Factors` with ``ratio(num, den)`` turning polynomials into values.
+
+    ``load = (I_l, d_l)`` gives the loaded plant, ``None`` the nominal one (``P = P_n``).
+    """
+    act, nom, filt = spec.actuator, spec.nominal, spec.filt
+    Pn = ratio(nom.torque_num, nom.den)
+    Pact = ratio(act.torque_num, act.den)
+    P = Pn if load is None else ratio(*loaded_plant(act, load[0], load[1]))
+    Pact_used = Pn if load is None else Pact
+    qden = filt.den(wc)
+    return Factors(
+        P=P,
+        Pn=Pn,
+        Pact=Pact_used,
+        Pql=ratio(polymul(act.velocity_num, [1.0, 0.0]), act.den),
+        Q=ratio(filt.num(wc), qden),
+        Sq=ratio(filt.complement_num(wc), qden),
+        C=ratio([Kd, Kp], [1.0]),
+        gain=ratio([spec.lam + Kp], [1.0]),
+    )
+
+
+def return_difference(f: Factors) -> Any:
+    """``D = 1 + delta Q + P C``; ``1 + L = D / (1 - Q)``."""
+    return f.Sq + f.P * (f.Q / f.Pn + f.C)
+
+
+def h_ry(f: Factors) -> Any:
+    """Reference tracking ``H_ry = (lambda + K_p) P / D``."""
+    return f.gain * f.P / return_difference(f)
+
+
+def h_dy(f: Factors) -> Any:
+    """Input-disturbance rejection ``H_dy = (1 - Q) P / D``."""
+    return f.Sq * f.P / return_difference(f)
+
+
+def h_ny(f: Factors) -> Any:
+    """Measurement-noise transmission ``H_ny = -P (C + Q P_n^-1) / D``."""
+    return -(f.P * (f.C + f.Q / f.Pn)) / return_difference(f)
+
+
+def h_ru(f: Factors) -> Any:
+    """Effort ``H_ru = (lambda + K_p) / D`` (plant input per reference)."""
+    return f.gain / return_difference(f)
+
+
+def h_qly(f: Factors) -> Any:
+    """Transparency ``H_qly = (1 - Q) P_ql / (1 + P_n C)``: torque per imposed load motion.
+
+    Written with the load-locked actuator ``Pact`` in place of ``P`` in ``D``;
+    for the lumped model ``Pact = P_n`` and the denominator is ``1 + P_n C``.
+    """
+    return f.Sq * f.Pql / (f.Sq + f.Pact * (f.Q / f.Pn + f.C))
+
+
+def loop_gain(f: Factors) -> Any:
+    """Loop gain broken at the plant input ``L = P (C + Q P_n^-1) / (1 - Q)``."""
+    return f.P * (f.C + f.Q / f.Pn) / f.Sq
+
+
+MAP_FUNCTIONS: dict[str, Callable[[Factors], Any]] = {
+    "H_ry": h_ry,
+    "H_dy": h_dy,
+    "H_ny": h_ny,
+    "H_ru": h_ru,
+    "H_qly": h_qly,
+    "L": loop_gain,
+}
+
+
+def _check_map(name: str) -> Callable[[Factors], Any]:
+    try:
+        return MAP_FUNCTIONS[name]
+    except KeyError:
+        raise ValueError(f"unknown map {name!r}; choose one of {', '.join(MAPS)}") from None
+
+
+def _load_pair(load: Load | None) -> tuple[float, float] | None:
+    return None if load is None else (load.I_l, load.d_l)
+
+
+def frequency_response(
+    spec: LoopSpec, name: str, design: Design, omega: np.ndarray, load: Load | None = None
+) -> np.ndarray:
+    """Complex frequency response of one map, shape ``(n_omega,)``.
+
+    Parameters
+    ----------
+    spec : LoopSpec
+        Loop structure.
+    name : str
+        One of :data:`MAPS`.
+    design : Design
+        Tunables.
+    omega : array_like
+        Frequencies [rad/s].
+    load : Load or None
+        Load scenario; ``None`` gives the nominal map (``P = P_n``).
+    """
+    fn = _check_map(name)
+    s = 1j * np.asarray(omega, dtype=float)
+
+    def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
+        return polyval(num, s) / polyval(den, s) + 0.0 * s
+
+    f = build_factors(spec, ratio, design.Kp, design.Kd, design.wc, _load_pair(load))
+    return np.asarray(fn(f), dtype=complex)
+
+
+def frequency_responses(
+    spec: LoopSpec, name: str, design: Design, omega: np.ndarray, loads: Sequence[Load]
+) -> np.ndarray:
+    """One map over several loads, shape ``(n_loads, n_omega)``."""
+    return np.stack([frequency_response(spec, name, design, omega, ld) for ld in loads])
+
+
+def casadi_map(spec: LoopSpec, name: str, nominal: bool = False) -> ca.Function:
+    """CasADi function ``(omega, Kp, Kd, wc, I_l, d_l) -> (re, im)`` of one map.
+
+    Built with SX; call it with numbers or symbols, or ``.map(N)`` it over a grid.
+    With ``nominal=True`` the load inputs are accepted but unused.
+    """
+    fn = _check_map(name)
+    w, Kp, Kd, wc, I_l, d_l = (ca.SX.sym(n) for n in ("omega", "Kp", "Kd", "wc", "I_l", "d_l"))
+    s = Cx(0.0 * w, w)
+
+    def ratio(num: Sequence[Any], den: Sequence[Any]) -> Cx:
+        return _cx_polyval(num, s) / _cx_polyval(den, s)
+
+    f = build_factors(spec, ratio, Kp, Kd, wc, None if nominal else (I_l, d_l))
+    h = Cx.lift(fn(f))
+    return ca.Function(
+        name, [w, Kp, Kd, wc, I_l, d_l], [h.re, h.im],
+        ["omega", "Kp", "Kd", "wc", "I_l", "d_l"], ["re", "im"],
+    )
+
+
+def _cx_polyval(p: Sequence[Any], s: Cx) -> Cx:
+    acc = Cx.lift(p[0])
+    for c in p[1:]:
+        acc = acc * s + c
+    return acc
+
+
+def dc_value(spec: LoopSpec, name: str, design: Design, load: Load | None = None) -> float:
+    """Exact value of a map at ``s = 0`` as a limit (0, finite or +-inf).
+
+    For a free load the plant, ``1 - Q`` and ``D`` all vanish at the origin;
+    the limit is taken on the unreduced rational form, never as 0/0.
+    """
+    fn = _check_map(name)
+    f = build_factors(spec, Rational, design.Kp, design.Kd, design.wc, _load_pair(load))
+    return Rational.lift(fn(f)).limit_at_origin()
+
+
+def characteristic_polynomial(spec: LoopSpec, design: Design, load: Load | None) -> np.ndarray:
+    """Closed-loop characteristic polynomial, highest power first.
+
+    ``chi = D * den(Q) * den(P) * num(P_n)``; with ``P = N_p / D_p``,
+    ``P_n = N_n / D_n``, ``Q = N_q / D_q`` and ``C = c(s)``:
+
+        chi = (D_q - N_q) D_p N_n + N_p (N_q D_n + c D_q N_n)
+
+    Its roots are the poles of the minimal loop (plant with the factor ``s``
+    cancelled, controller of order ``deg D_q + deg N_n``). A test holds
+    ``chi(jw)`` to ``D(jw) D_q D_p N_n`` from :func:`return_difference`.
+    """
+    nom, filt = spec.nominal, spec.filt
+    if load is None:
+        Np, Dp = list(nom.torque_num), list(nom.den)
+    else:
+        Np, Dp = loaded_plant(spec.actuator, load.I_l, load.d_l)
+    Nn, Dn = list(nom.torque_num), list(nom.den)
+    Nq, Dq, Sq = filt.num(design.wc), filt.den(design.wc), filt.complement_num(design.wc)
+    c = [design.Kd, design.Kp]
+    chi = polyadd(polymul(Sq, Dp, Nn), polymul(Np, polyadd(polymul(Nq, Dn), polymul(c, Dq, Nn))))
+    arr = np.asarray(chi, dtype=float)
+    nz = np.flatnonzero(arr)
+    return arr[nz[0]:]
