@@ -91,6 +91,7 @@ class Rational:
 
     @staticmethod
     def lift(x: Any) -> Rational:
+        """``x`` as a :class:`Rational` (numbers become constants)."""
         return x if isinstance(x, Rational) else Rational([x])
 
     def __add__(self, other: Any) -> Rational:

@@ -1,0 +1,287 @@
+"""Exact metrics of one design in one load scenario (formulation.md section 4).
+
+"Exact" means: crossings are bracketed on a dense log grid and then
+root-found with Brent's method in ``log omega`` (never read off a grid
+point), DC values are limits (:func:`seaopt.responses.dc_value`), peaks are
+refined by a bounded scalar search around the best grid point, and stability
+comes from the roots of the closed-loop characteristic polynomial.
+
+Grid caveat: two crossings closer than one grid cell (0.5 % in frequency by
+default) can escape the bracketing. :mod:`seaopt.check` cross-checks every
+metric with python-control, whose margin routine finds all crossings as
+polynomial roots, and flags any disagreement.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar
+
+from .controller import Design
+from .model import Load
+from .responses import LoopSpec, characteristic_polynomial, dc_value, frequency_response
+
+__all__ = [
+    "MetricGrid",
+    "Crossover",
+    "Stability",
+    "ScenarioMetrics",
+    "crossings",
+    "peak",
+    "stability",
+    "margins",
+    "bandwidth",
+    "transparency_crossover",
+    "scenario_metrics",
+    "objective_value",
+]
+
+
+@dataclass(frozen=True, kw_only=True)
+class MetricGrid:
+    """Log grid used to bracket crossings and peaks.
+
+    Parameters
+    ----------
+    omega_min, omega_max : float
+        Range [rad/s]; wide enough that no crossing lies outside it.
+    per_decade : int
+        Points per decade (200 gives a 1.2 % step).
+    """
+
+    omega_min: float = 1e-3
+    omega_max: float = 1e7
+    per_decade: int = 200
+
+    def omega(self) -> np.ndarray:
+        """The grid [rad/s]."""
+        decades = math.log10(self.omega_max / self.omega_min)
+        return np.logspace(
+            math.log10(self.omega_min), math.log10(self.omega_max), int(decades * self.per_decade) + 1
+        )
+
+
+Response = Callable[[np.ndarray], np.ndarray]
+
+
+def crossings(g: Callable[[np.ndarray], np.ndarray], omega: np.ndarray) -> list[float]:
+    """Every sign change of the real function ``g`` on ``omega``, root-found in ``log omega``.
+
+    Exact zeros on grid points count once.
+    """
+    values = g(omega)
+    out: list[float] = []
+    logw = np.log(omega)
+    for i in range(len(omega) - 1):
+        a, b = values[i], values[i + 1]
+        if a == 0.0:
+            out.append(float(omega[i]))
+        elif a * b < 0.0:
+
+            def h(x: float) -> float:
+                return float(g(np.array([math.exp(x)]))[0])
+
+            out.append(math.exp(brentq(h, logw[i], logw[i + 1], xtol=1e-13, rtol=1e-13)))
+    return out
+
+
+def peak(h: Response, omega: np.ndarray, dc: float) -> tuple[float, float]:
+    """Supremum of ``|h(jw)|`` over ``w >= 0``: ``(value, omega_at_peak)``.
+
+    The grid maximum is refined by a bounded search between its neighbours;
+    the DC limit ``dc`` counts too (frequency 0), so a monotone map that is
+    largest at DC is not under-estimated.
+    """
+    mag = np.abs(h(omega))
+    i = int(np.argmax(mag))
+    best, where = float(mag[i]), float(omega[i])
+    if 0 < i < len(omega) - 1:
+        res = minimize_scalar(
+            lambda x: -float(np.abs(h(np.array([math.exp(x)])))[0]),
+            bounds=(math.log(omega[i - 1]), math.log(omega[i + 1])),
+            method="bounded",
+            options={"xatol": 1e-12},
+        )
+        if -res.fun > best:
+            best, where = float(-res.fun), math.exp(res.x)
+    if abs(dc) >= best:
+        return abs(dc), 0.0
+    return best, where
+
+
+@dataclass(frozen=True)
+class Stability:
+    """Closed-loop poles of one scenario and the verdict.
+
+    Attributes
+    ----------
+    stable : bool
+        Every pole other than an explained origin mode has ``Re < 0``.
+    origin_mode : bool
+        One pole sits exactly at ``s = 0``: the DOB integrator cancelling a
+        free load's zero (formulation.md section 3); marginal, not unstable.
+    poles : tuple of complex
+        All closed-loop poles [rad/s].
+    spectral_abscissa : float
+        Largest real part over the poles other than the origin mode [rad/s].
+    """
+
+    stable: bool
+    origin_mode: bool
+    poles: tuple[complex, ...]
+    spectral_abscissa: float
+
+
+def stability(spec: LoopSpec, design: Design, load: Load | None) -> Stability:
+    """Stability from the characteristic polynomial (plant with ``s`` cancelled)."""
+    chi = characteristic_polynomial(spec, design, load)
+    at_origin = int(np.flatnonzero(chi[::-1])[0])  # exact zeros: see responses.dc_value
+    rest = np.roots(chi[: len(chi) - at_origin])
+    free_load = load is not None and load.d_l == 0.0
+    explained = at_origin == (1 if free_load else 0)
+    abscissa = float(np.max(rest.real)) if rest.size else -math.inf
+    poles = tuple(complex(p) for p in np.concatenate([rest, np.zeros(at_origin)]))
+    return Stability(
+        stable=bool(explained and abscissa < 0.0),
+        origin_mode=at_origin == 1 and free_load,
+        poles=poles,
+        spectral_abscissa=abscissa,
+    )
+
+
+@dataclass(frozen=True)
+class Crossover:
+    """One gain crossover of the loop gain: frequency [rad/s], phase margin [deg], delay margin [s]."""
+
+    omega: float
+    pm_deg: float
+    dm_s: float
+
+
+def margins(
+    L: Response, omega: np.ndarray
+) -> tuple[tuple[Crossover, ...], tuple[tuple[float, float], ...]]:
+    """Gain crossovers (with PM and DM) and phase crossovers ``(omega, gm_db)`` of ``L``."""
+    gains = crossings(lambda w: np.abs(L(w)) ** 2 - 1.0, omega)
+    cross = []
+    for w in gains:
+        theta = float(np.angle(L(np.array([w]))[0]))
+        lag = (theta + math.pi) % (2.0 * math.pi)
+        cross.append(Crossover(w, math.degrees(math.pi - abs(theta)), lag / w))
+    phases = []
+    for w in crossings(lambda w: L(w).imag, omega):
+        value = L(np.array([w]))[0]
+        if value.real < 0.0:
+            phases.append((w, -20.0 * math.log10(abs(value))))
+    return tuple(cross), tuple(phases)
+
+
+def bandwidth(H_ry: Response, dc: float, omega: np.ndarray) -> float:
+    """Smallest ``w > 0`` with ``|H_ry(jw)| = |H_ry(0)| / sqrt(2)`` [rad/s]; nan if none."""
+    if not math.isfinite(dc) or dc == 0.0:
+        return math.nan
+    found = crossings(lambda w: np.abs(H_ry(w)) ** 2 - 0.5 * dc * dc, omega)
+    return found[0] if found else math.nan
+
+
+def transparency_crossover(H_qly: Response, omega: np.ndarray) -> float:
+    """Smallest ``w > 0`` with ``|H_qly(jw)| = 1`` [rad/s]; nan if none."""
+    found = crossings(lambda w: np.abs(H_qly(w)) ** 2 - 1.0, omega)
+    return found[0] if found else math.nan
+
+
+def objective_value(weight: float, omega_b: float, omega_0db: float) -> float:
+    """Report eq. 14: ``w / omega_b + (1 - w) / omega_0dB`` [s/rad]."""
+    return weight / omega_b + (1.0 - weight) / omega_0db
+
+
+def _db(x: float) -> float:
+    return 20.0 * math.log10(x) if x > 0.0 else -math.inf
+
+
+@dataclass(frozen=True)
+class ScenarioMetrics:
+    """Exact metrics of one design in one load scenario.
+
+    Frequencies in rad/s, margins in deg / s / dB, norms in dB. ``nan`` marks
+    a metric that does not exist (e.g. no crossing in the grid range).
+    """
+
+    I_l: float
+    d_l: float
+    stability: Stability
+    dc_gain: float
+    bandwidth: float
+    w0db: float
+    phase_margin_deg: float
+    delay_margin_s: float
+    gain_margin_db: float
+    effort_nominal_db: float
+    effort_loaded_db: float
+    peak_ry_db: float
+    peak_dy_db: float
+    peak_ny_db: float
+    objective: float
+    crossovers: tuple[Crossover, ...] = field(default=())
+    phase_crossovers: tuple[tuple[float, float], ...] = field(default=())
+
+    @property
+    def stable(self) -> bool:
+        """Closed-loop stable (see :class:`Stability`)."""
+        return self.stability.stable
+
+
+def _response(spec: LoopSpec, name: str, design: Design, load: Load | None) -> Response:
+    return lambda w: frequency_response(spec, name, design, w, load)
+
+
+def scenario_metrics(
+    spec: LoopSpec, design: Design, load: Load, weight: float = 0.5, grid: MetricGrid | None = None
+) -> ScenarioMetrics:
+    """All exact metrics of ``design`` at ``load``.
+
+    Parameters
+    ----------
+    spec : LoopSpec
+        Loop structure.
+    design : Design
+        Tunables.
+    load : Load
+        Scenario.
+    weight : float
+        Objective weight ``w`` of report eq. 14.
+    grid : MetricGrid, optional
+        Bracketing grid (default :class:`MetricGrid`).
+    """
+    omega = (grid or MetricGrid()).omega()
+    resp = {n: _response(spec, n, design, load) for n in ("H_ry", "H_dy", "H_ny", "H_ru", "H_qly", "L")}
+    dc = {n: dc_value(spec, n, design, load) for n in ("H_ry", "H_dy", "H_ny", "H_ru")}
+    dc_ru_nominal = dc_value(spec, "H_ru", design, None)
+    cross, phase_cross = margins(resp["L"], omega)
+    w_b = bandwidth(resp["H_ry"], dc["H_ry"], omega)
+    w_0 = transparency_crossover(resp["H_qly"], omega)
+    gm = min((g for _, g in phase_cross), key=abs, default=math.inf)
+    effort_loaded = math.inf if math.isinf(dc["H_ru"]) else peak(resp["H_ru"], omega, dc["H_ru"])[0]
+    return ScenarioMetrics(
+        I_l=load.I_l,
+        d_l=load.d_l,
+        stability=stability(spec, design, load),
+        dc_gain=dc["H_ry"],
+        bandwidth=w_b,
+        w0db=w_0,
+        phase_margin_deg=min((c.pm_deg for c in cross), default=math.inf),
+        delay_margin_s=min((c.dm_s for c in cross), default=math.inf),
+        gain_margin_db=gm,
+        effort_nominal_db=_db(peak(_response(spec, "H_ru", design, None), omega, dc_ru_nominal)[0]),
+        effort_loaded_db=_db(effort_loaded),
+        peak_ry_db=_db(peak(resp["H_ry"], omega, dc["H_ry"])[0]),
+        peak_dy_db=_db(peak(resp["H_dy"], omega, dc["H_dy"])[0]),
+        peak_ny_db=_db(peak(resp["H_ny"], omega, dc["H_ny"])[0]),
+        objective=objective_value(weight, w_b, w_0),
+        crossovers=cross,
+        phase_crossovers=phase_cross,
+    )
