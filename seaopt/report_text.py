@@ -1,0 +1,72 @@
+"""Plain-text tables for the terminal (the CLI's human output)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from .evaluate import REQUIREMENT_INFO, Evaluation
+
+__all__ = ["format_table", "evaluation_text"]
+
+
+def _fmt(x: float, digits: int = 4) -> str:
+    if isinstance(x, bool):
+        return "yes" if x else "NO"
+    if isinstance(x, str):
+        return x
+    if math.isnan(x):
+        return "-"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    if x != 0.0 and (abs(x) >= 1e5 or abs(x) < 1e-3):
+        return f"{x:.{digits - 1}e}"
+    return f"{x:.{digits}g}"
+
+
+def format_table(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
+    """Right-aligned fixed-width table; floats get 4 significant digits."""
+    cells = [[str(h) for h in header]] + [
+        [_fmt(c) if isinstance(c, (float, int, bool)) else str(c) for c in row] for row in rows
+    ]
+    widths = [max(len(r[i]) for r in cells) for i in range(len(header))]
+    lines = ["  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)) for r in cells]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def evaluation_text(ev: Evaluation) -> str:
+    """Scenario table and requirement table of an :class:`Evaluation`."""
+    d = ev.design
+    head = (
+        f"problem {ev.problem}: design Kp = {d.Kp:.6g}, Kd = {d.Kd:.6g} s ({ev.kd_source}), "
+        f"wc = {d.wc:.6g} rad/s"
+    )
+    scen = format_table(
+        ["I_l kg m^2", "stable", "DC gain", "w_b rad/s", "w_0dB rad/s", "PM deg", "DM ms",
+         "GM dB", "effort dB", "objective"],
+        [
+            [m.I_l, m.stable, m.dc_gain, m.bandwidth, m.w0db, m.phase_margin_deg,
+             1e3 * m.delay_margin_s, m.gain_margin_db, m.effort_nominal_db, m.objective]
+            for m in ev.scenarios
+        ],
+    )
+    reqs = format_table(
+        ["requirement", "limit", "worst value", "slack", "unit", "holds"],
+        [
+            [_label(r.name), f"{'>=' if r.sense == 'min' else '<='} {_fmt(r.limit)}", r.value, r.slack,
+             r.unit, r.holds]
+            for r in ev.requirements
+        ],
+    )
+    verdict = "all requirements hold" if ev.feasible else "VIOLATED: " + ", ".join(ev.violated)
+    origin = (
+        "stable: poles of the minimal loop; 'stable' allows the one marginal mode at s = 0 of a free "
+        "load (DOB integrator cancelling the load's zero)."
+    )
+    obj = f"objective (report eq. 14) at I_l = {ev.design_point.I_l:g}: {ev.objective:.6g} s/rad"
+    return "\n\n".join([head, scen, reqs, f"{obj}\n{verdict}", origin])
+
+
+def _label(name: str) -> str:
+    return "closed-loop stability" if name == "stable" else REQUIREMENT_INFO[name][3]
