@@ -161,16 +161,29 @@ def realise(
     >>> complex(sys(1j)[0, 0]), complex(sys(1j)[1, 0])
     ((0.2-0.1j), (0.1+0.2j))
     """
-    A, B, C, D = _observable_form(nums, den)
-    if A.size:
-        _, (scale, _) = matrix_balance(A, permute=False, separate=True)
-        A, B, C = A * scale[None, :] / scale[:, None], B / scale[:, None], C * scale[None, :]
+    A, B, C, D = _balance(*_observable_form(nums, den))
     in_names, out_names = list(inputs), [output]
     if rate_output is not None:
         A, B, C, D, extra = _append_rate_output(A, B, C, D, rate_inputs)
         in_names += extra
         out_names.append(rate_output)
     return ct.ss(A, B, C, D, inputs=in_names, outputs=out_names, name=name)
+
+
+def _balance(
+    A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Exact state scaling ``x = T z``, ``T`` diagonal with powers of two, balancing ``A``.
+
+    No rounding error is introduced; the transfer function is unchanged. Without
+    it the interconnection's ``A`` mixes companion blocks of very different
+    scales (norm ~ 4e8, condition ~ 2e12 for a 3rd-order binomial ``Q``) and
+    ``(jw I - A)^-1 B`` loses up to 14 digits at 0.1 rad/s.
+    """
+    if A.size == 0:
+        return A, B, C, D
+    _, (scale, _) = matrix_balance(A, permute=False, separate=True)
+    return A * scale[None, :] / scale[:, None], B / scale[:, None], C * scale[None, :], D
 
 
 def _append_rate_output(
@@ -300,7 +313,8 @@ def _close_rate_loop(
         ignore_inputs=list(ignore),
     )
     closed = opened.lft(ct.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]]), 1, 1)
-    return ct.ss(closed.A, closed.B, closed.C, closed.D, inputs=list(inputs), outputs=list(outputs))
+    A, B, C, D = _balance(closed.A, closed.B, closed.C, closed.D)
+    return ct.ss(A, B, C, D, inputs=list(inputs), outputs=list(outputs))
 
 
 def closed_loop(spec: LoopSpec, design: Design, load: Load | None = None) -> ct.StateSpace:
