@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["polymul", "polyadd", "polyscale", "polyval", "strip_origin", "real_coeffs", "Rational"]
+__all__ = ["polymul", "polyadd", "polyscale", "polyval", "strip_origin", "real_coeffs", "Rational", "Leading"]
 
 Coeffs = list[Any]
 
@@ -142,3 +142,90 @@ def _origin_order(p: np.ndarray) -> int:
     if nz.size == 0:
         raise ZeroDivisionError("identically zero polynomial")
     return int(nz[0])
+
+
+def _is_zero(c: Any) -> bool:
+    """Exact zero: a number equal to 0, or a CasADi expression that is structurally zero."""
+    if isinstance(c, (int, float, np.floating)):
+        return c == 0.0
+    is_zero = getattr(c, "is_zero", None)
+    return bool(is_zero()) if callable(is_zero) else False
+
+
+class Leading:
+    """Leading term ``coef * s^order`` of a function at ``s = 0`` (a Laurent leading term).
+
+    The closed-loop formulas are evaluated on these values to get exact DC
+    limits: a free load makes the plant, ``1 - Q`` and ``D`` vanish like
+    ``s``, and the orders cancel where the values would give 0/0. Works on
+    floats and on CasADi symbols (structural zeros decide the order).
+
+    Sums of terms of equal order whose coefficients cancel exactly would need
+    the next order; the formulas of :mod:`seaopt.responses` are arranged so
+    that this never happens, and a numeric cancellation raises.
+    """
+
+    __slots__ = ("coef", "order")
+
+    def __init__(self, coef: Any, order: int) -> None:
+        self.coef = coef
+        self.order = order
+
+    @staticmethod
+    def of_polynomial(p: Sequence[Any]) -> Leading:
+        """Leading term of a polynomial (coefficients highest power first)."""
+        for k, c in enumerate(reversed(list(p))):
+            if not _is_zero(c):
+                return Leading(c, k)
+        raise ZeroDivisionError("identically zero polynomial")
+
+    @staticmethod
+    def ratio(num: Sequence[Any], den: Sequence[Any]) -> Leading:
+        """Leading term of ``num / den``."""
+        return Leading.of_polynomial(num) / Leading.of_polynomial(den)
+
+    @staticmethod
+    def lift(x: Any) -> Leading:
+        """``x`` as a :class:`Leading` (a nonzero constant has order 0)."""
+        return x if isinstance(x, Leading) else Leading(x, 0)
+
+    def __add__(self, other: Any) -> Leading:
+        o = Leading.lift(other)
+        if self.order != o.order:
+            return self if self.order < o.order else o
+        coef = self.coef + o.coef
+        if _is_zero(coef):
+            raise ArithmeticError("leading terms cancel at s = 0; the limit needs a higher order")
+        return Leading(coef, self.order)
+
+    __radd__ = __add__
+
+    def __neg__(self) -> Leading:
+        return Leading(-self.coef, self.order)
+
+    def __sub__(self, other: Any) -> Leading:
+        return self + (-Leading.lift(other))
+
+    def __rsub__(self, other: Any) -> Leading:
+        return Leading.lift(other) - self
+
+    def __mul__(self, other: Any) -> Leading:
+        o = Leading.lift(other)
+        return Leading(self.coef * o.coef, self.order + o.order)
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, other: Any) -> Leading:
+        o = Leading.lift(other)
+        return Leading(self.coef / o.coef, self.order - o.order)
+
+    def __rtruediv__(self, other: Any) -> Leading:
+        return Leading.lift(other) / self
+
+    def limit(self) -> Any:
+        """``lim_{s -> 0}``: 0 for positive order, the coefficient at order 0, signed inf below."""
+        if self.order > 0:
+            return 0.0
+        if self.order == 0:
+            return self.coef
+        return float(np.copysign(np.inf, float(self.coef)))

@@ -7,8 +7,9 @@ Three evaluators supply those values:
 - :func:`frequency_response` - numpy complex arrays on a frequency grid;
 - :func:`casadi_map` - CasADi ``(re, im)`` pairs (:class:`seaopt.cx.Cx`),
   symbolic in ``Kp, Kd, wc``, the load and the frequency;
-- :func:`dc_value` - unreduced rational functions (:class:`seaopt.poly.Rational`),
-  for exact DC limits where a free load makes the maps 0/0 at ``s = 0``.
+- :func:`dc_value` / :func:`casadi_dc_value` - leading terms at ``s = 0``
+  (:class:`seaopt.poly.Leading`), for exact DC limits where a free load makes
+  the maps 0/0 at the origin.
 
 A fourth, independent route (the block diagram in python-control) lives in
 :mod:`seaopt.systems`; the tests hold all of them to each other.
@@ -30,7 +31,7 @@ import numpy as np
 from .controller import Design, QFilter, check_proper, feedforward_gain
 from .cx import Cx
 from .model import Actuator, Load, loaded_plant
-from .poly import Rational, polyadd, polymul, polyval
+from .poly import Leading, polyadd, polymul, polyval
 
 __all__ = [
     "MAPS",
@@ -40,8 +41,10 @@ __all__ = [
     "MAP_FUNCTIONS",
     "frequency_response",
     "frequency_responses",
+    "batch_response",
     "casadi_map",
     "dc_value",
+    "casadi_dc_value",
     "characteristic_polynomial",
 ]
 
@@ -108,14 +111,15 @@ def build_factors(
     act, nom, filt = spec.actuator, spec.nominal, spec.filt
     Pn = ratio(nom.torque_num, nom.den)
     Pact = ratio(act.torque_num, act.den)
+    # the nominal loop is the design model's own: P_n and its load-motion map
+    plant = nom if load is None else act
     P = Pn if load is None else ratio(*loaded_plant(act, load[0], load[1]))
-    Pact_used = Pn if load is None else Pact
     qden = filt.den(wc)
     return Factors(
         P=P,
         Pn=Pn,
-        Pact=Pact_used,
-        Pql=ratio(polymul(act.velocity_num, [1.0, 0.0]), act.den),
+        Pact=Pn if load is None else Pact,
+        Pql=ratio(polymul(plant.velocity_num, [1.0, 0.0]), plant.den),
         Q=ratio(filt.num(wc), qden),
         Sq=ratio(filt.complement_num(wc), qden),
         C=ratio([Kd, Kp], [1.0]),
@@ -211,6 +215,31 @@ def frequency_response(
     return np.asarray(fn(f), dtype=complex)
 
 
+def batch_response(
+    spec: LoopSpec,
+    name: str,
+    Kp: np.ndarray,
+    Kd: np.ndarray,
+    wc: np.ndarray,
+    omega: np.ndarray,
+    load: Load | None = None,
+) -> np.ndarray:
+    """One map for many designs at once, shape ``(n_designs, n_omega)``.
+
+    ``Kp``, ``Kd`` and ``wc`` are 1-D arrays of equal length; the same written-once
+    formula is evaluated with numpy broadcasting (used by the gridded initial guess).
+    """
+    fn = _check_map(name)
+    s = 1j * np.asarray(omega, dtype=float)[None, :]
+    col = [np.asarray(v, dtype=float)[:, None] for v in (Kp, Kd, wc)]
+
+    def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
+        return polyval(num, s) / polyval(den, s) + 0.0 * s
+
+    f = build_factors(spec, ratio, col[0], col[1], col[2], _load_pair(load))
+    return np.broadcast_to(np.asarray(fn(f), dtype=complex), (col[0].shape[0], s.shape[1]))
+
+
 def frequency_responses(
     spec: LoopSpec, name: str, design: Design, omega: np.ndarray, loads: Sequence[Load]
 ) -> np.ndarray:
@@ -250,11 +279,27 @@ def dc_value(spec: LoopSpec, name: str, design: Design, load: Load | None = None
     """Exact value of a map at ``s = 0`` as a limit (0, finite or +-inf).
 
     For a free load the plant, ``1 - Q`` and ``D`` all vanish at the origin;
-    the limit is taken on the unreduced rational form, never as 0/0.
+    the limit is taken on leading terms, never as 0/0.
     """
     fn = _check_map(name)
-    f = build_factors(spec, Rational, design.Kp, design.Kd, design.wc, _load_pair(load))
-    return Rational.lift(fn(f)).limit_at_origin()
+    f = build_factors(spec, Leading.ratio, design.Kp, design.Kd, design.wc, _load_pair(load))
+    return float(Leading.lift(fn(f)).limit())
+
+
+def casadi_dc_value(spec: LoopSpec, name: str, nominal: bool = False, d_l: float = 0.0) -> ca.Function:
+    """CasADi function ``(Kp, Kd, wc, I_l) -> value at s = 0`` of one map (finite limits only).
+
+    ``d_l`` is structural (a free load and a viscous one have different leading
+    orders), so it is fixed when the function is built.
+    """
+    fn = _check_map(name)
+    Kp, Kd, wc, I_l = (ca.SX.sym(n) for n in ("Kp", "Kd", "wc", "I_l"))
+    f = build_factors(spec, Leading.ratio, Kp, Kd, wc, None if nominal else (I_l, d_l))
+    lead = Leading.lift(fn(f))
+    if lead.order < 0:
+        raise ValueError(f"{name} is unbounded at s = 0 for this loop")
+    value = lead.coef if lead.order == 0 else ca.SX(0.0)
+    return ca.Function(f"{name}_dc", [Kp, Kd, wc, I_l], [value], ["Kp", "Kd", "wc", "I_l"], ["dc"])
 
 
 def characteristic_polynomial(spec: LoopSpec, design: Design, load: Load | None) -> np.ndarray:

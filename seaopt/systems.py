@@ -47,6 +47,13 @@ Choices made here (all SI units, frequencies in rad/s):
 - *Loop gain.* ``L`` is the diagram opened at the plant input: a signal is
   injected at ``tau_m`` and minus the controller output ``u`` is read, so
   ``1 + L = D / (1 - Q)``.
+- *Scaling.* Every block and every interconnection is balanced by an exact
+  power-of-two diagonal state scaling (no rounding, same transfer function).
+  The raw interconnection of companion blocks is badly scaled (``||A||``
+  ~ 4e8, condition ~ 2e12 with a 3rd-order binomial ``Q``), and evaluating
+  ``(jw I - A)^-1 B`` on it lost up to 14 digits at 0.1 rad/s; balanced, the
+  maps agree with the closed forms to ~1e-11 (``H_qly``, which vanishes like
+  ``s^2`` at the origin, to ~1e-10) on 0.1 ... 1e5 rad/s.
 """
 
 from __future__ import annotations
@@ -63,6 +70,9 @@ from .poly import polymul, real_coeffs
 from .responses import MAPS, LoopSpec
 
 __all__ = [
+    "CLOSED_LOOP_INPUTS",
+    "CLOSED_LOOP_OUTPUTS",
+    "TRANSPARENCY_INPUTS",
     "realise",
     "actuator_block",
     "load_block",
@@ -101,10 +111,10 @@ def _observable_form(
         D[0, j] = b[0]
         B[:, j] = b[1:] - b[0] * a[1:]
     A = np.zeros((order, order))
-    A[:, 0] = -a[1:]
-    A[: order - 1, 1:] = np.eye(order - 1)
     C = np.zeros((1, order))
     if order:
+        A[:, 0] = -a[1:]
+        A[: order - 1, 1:] = np.eye(order - 1)
         C[0, 0] = 1.0
     return A, B, C, D
 
@@ -158,8 +168,8 @@ def realise(
     Examples
     --------
     >>> sys = realise([[1.0]], [2.0, 4.0], ["u"], "y", rate_output="ydot", rate_inputs=[None])
-    >>> complex(sys(1j)[0, 0]), complex(sys(1j)[1, 0])
-    ((0.2-0.1j), (0.1+0.2j))
+    >>> np.round(sys(1j), 12).ravel().tolist()  # y = u / (2 s + 4) and ydot = s y at s = 1j
+    [(0.2-0.1j), (0.1+0.2j)]
     """
     A, B, C, D = _balance(*_observable_form(nums, den))
     in_names, out_names = list(inputs), [output]
@@ -175,10 +185,8 @@ def _balance(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Exact state scaling ``x = T z``, ``T`` diagonal with powers of two, balancing ``A``.
 
-    No rounding error is introduced; the transfer function is unchanged. Without
-    it the interconnection's ``A`` mixes companion blocks of very different
-    scales (norm ~ 4e8, condition ~ 2e12 for a 3rd-order binomial ``Q``) and
-    ``(jw I - A)^-1 B`` loses up to 14 digits at 0.1 rad/s.
+    No rounding error is introduced; the transfer function is unchanged (see
+    the module docstring for why it matters).
     """
     if A.size == 0:
         return A, B, C, D
@@ -343,7 +351,7 @@ def closed_loop(spec: LoopSpec, design: Design, load: Load | None = None) -> ct.
     >>> sys = closed_loop(LoopSpec(act, act, BUTTERWORTH2), Design(Kp=3, Kd=0.019, wc=105.4),
     ...                   Load(I_l=0.04))
     >>> sys.nstates, sys.input_labels, sys.output_labels
-    (9, ['r', 'd', 'n', 'n_dot'], ['y', 'u'])
+    (7, ['r', 'd', 'n', 'n_dot'], ['y', 'u'])
     """
     blocks = [
         *_plant_blocks(spec, load),

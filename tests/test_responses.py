@@ -35,8 +35,9 @@ def _direct(spec, name, design, omega, load):
     Pn = np.polyval(nom.torque_num, s) / np.polyval(nom.den, s)
     Pact = np.polyval(act.torque_num, s) / np.polyval(act.den, s)
     Pql = s * np.polyval(act.velocity_num, s) / np.polyval(act.den, s)
-    if load is None:
+    if load is None:  # the nominal loop: the design model's own P_n and P_ql
         P, Pact = Pn, Pn
+        Pql = s * np.polyval(nom.velocity_num, s) / np.polyval(nom.den, s)
     else:
         P = Pact / (1.0 - Pql / (load.I_l * s**2 + load.d_l * s))
     Q = np.polyval(filt.num(design.wc), s) / np.polyval(filt.den(design.wc), s)

@@ -1,0 +1,327 @@
+"""The tuning problem as a CasADi nonlinear program (formulation.md section 5).
+
+Every requirement becomes smooth inequalities sampled on frequency grids; no
+grid index is ever selected and no branch depends on a value:
+
+Bandwidth and transparency crossover of the objective
+    are decision variables ``omega_b`` and ``omega_0`` (in log scale) with
+    ``|H_ry(j omega_b)|^2 = |H_ry(0)|^2 / 2`` and ``|H_ry(j omega_b sigma)|^2 >=
+    |H_ry(0)|^2 / 2`` on a grid ``sigma`` in ``[1e-3, 0.99]`` scaled by the variable
+    itself, so ``omega_b`` is the *first* crossing at every sample (likewise
+    ``|H_qly| <= 1`` below ``omega_0``). ``H_ry(0)`` is the exact symbolic DC limit.
+    Exact at the solution up to crossings between band samples.
+Minimum bandwidth
+    ``|H_ry(j w)|^2 >= |H_ry(0)|^2 / 2`` for ``w`` on a grid of ``(0, omega_min]``
+    scaled by the requirement level (so the level is a parameter). Exact at the
+    samples: ``omega_b >= omega_min`` holds unless ``|H_ry|`` dips between samples.
+Phase and delay margin
+    one variable per scenario, the *last* gain crossover ``omega_g``:
+    ``|L(j omega_g)|^2 = 1`` and ``|L(j omega_g sigma)|^2 <= 1`` for ``sigma`` in
+    ``(1, 100]``; at it ``Re L >= -cos(PM_min)`` (the angular distance of a point of
+    the unit circle from -1) and ``pi + atan2(Im L, Re L) >= omega_g DM_min`` (the
+    lag a pure delay must add). Exact at that crossover. Lower crossovers are
+    not constrained here (for the report's problems their margins are large); the
+    exact check after the solve covers every crossover and rejects a design whose
+    lower crossover violates a margin.
+H-infinity bounds (effort, peaks)
+    ``|H(j w_k)|^2 <= 10^(level/10)`` on the problem's grid, plus the
+    high-frequency limit ``(lambda + K_p)^2`` of the nominal effort. Sampled: a
+    peak between samples is caught by the exact check and the grid is refined.
+Damping
+    ``Kd = fit(Kp)`` (mode ``"rule"``: the report's polynomial fit), or ``Kd`` free
+    with the nominal PD loop's cubic factored as ``(s^2 + 2 zeta w_n s + w_n^2)(s + p)``
+    by coefficient matching (three equalities, exact) and ``zeta >= zeta_min``
+    or ``zeta = zeta_min``.
+Stability
+    is never claimed from samples: the exact check computes the poles.
+
+The NLP is built once per *structure* (mode, number of scenarios, free or
+viscous load, active requirements, grid sizes). Load inertias, the design
+load, requirement levels and the objective weight are CasADi parameters and
+the bounds are solver arguments, so changing any of them re-solves without
+rebuilding.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import casadi as ca
+import numpy as np
+
+from .damping import DampingFit
+from .poly import polyadd, polymul
+from .problem import TuningProblem
+from .responses import LoopSpec, casadi_dc_value, casadi_map
+
+__all__ = ["Mode", "NLPStructure", "TuningNLP", "RawSolve"]
+
+Mode = Literal["rule", "free"]
+
+#: band grids (multiples of the variable they are scaled by)
+BAND_BELOW = np.geomspace(1e-3, 0.99, 40)
+BAND_ABOVE = np.geomspace(1.01, 100.0, 40)
+BAND_REQUIREMENT = np.geomspace(1e-3, 1.0, 40)
+
+
+@dataclass(frozen=True)
+class NLPStructure:
+    """What fixes the shape of the NLP; everything else is a parameter."""
+
+    mode: Mode
+    n_scenarios: int
+    d_l: float
+    requirements: tuple[str, ...]
+    effort_map: str
+    grid: tuple[float, float, int]
+    damping: Literal["at_least", "equal"]
+
+    @staticmethod
+    def of(problem: TuningProblem, mode: Mode, damping: str = "at_least") -> NLPStructure:
+        """Structure of ``problem`` in ``mode``."""
+        g = problem.grid
+        return NLPStructure(
+            mode=mode,
+            n_scenarios=len(problem.loads),
+            d_l=problem.loads[0].d_l,
+            requirements=tuple(problem.requirements.active()),
+            effort_map=problem.requirements.effort_map,
+            grid=(g.omega_min, g.omega_max, g.points),
+            damping=damping,  # type: ignore[arg-type]
+        )
+
+
+@dataclass(frozen=True)
+class RawSolve:
+    """What IPOPT returned for one solve (before any exact check)."""
+
+    x: np.ndarray
+    Kp: float
+    Kd: float
+    wc: float
+    objective: float
+    return_status: str
+    success: bool
+    iterations: int
+    solve_s: float
+    omega_b: float
+    omega_0: float
+    max_violation: float
+
+
+class TuningNLP:
+    """A built CasADi/IPOPT tuning problem that re-solves with new parameters.
+
+    Parameters
+    ----------
+    problem : TuningProblem
+        Problem whose structure (and plant) the NLP is built for.
+    mode : {"rule", "free"}
+        ``Kd`` from the damping-rule fit, or a decision variable.
+    fit : DampingFit, optional
+        The damping-rule fit (required in mode ``"rule"``).
+    damping : {"at_least", "equal"}
+        In mode ``"free"``: ``zeta >= zeta_min`` or ``zeta = zeta_min``.
+    ipopt_options : dict, optional
+        Extra IPOPT options (e.g. ``{"hessian_approximation": "limited-memory"}``).
+    """
+
+    def __init__(
+        self,
+        problem: TuningProblem,
+        mode: Mode = "rule",
+        fit: DampingFit | None = None,
+        damping: str = "at_least",
+        ipopt_options: dict[str, Any] | None = None,
+    ) -> None:
+        if mode == "rule" and fit is None:
+            raise ValueError("mode 'rule' needs the damping fit")
+        self.structure = NLPStructure.of(problem, mode, damping)
+        self.spec: LoopSpec = problem.spec()
+        self.fit = fit
+        self.plant = problem.plant
+        t0 = time.perf_counter()
+        self._build(ipopt_options or {})
+        self.build_s = time.perf_counter() - t0
+        self.solves = 0
+
+    # ----------------------------------------------------------------- building
+    def _build(self, ipopt_options: dict[str, Any]) -> None:
+        st = self.structure
+        n_s = st.n_scenarios
+        Kp, lwc = ca.SX.sym("Kp"), ca.SX.sym("log_wc")
+        wc = ca.exp(lwc)
+        lwg = ca.SX.sym("log_omega_g", n_s)
+        lwb, lw0 = ca.SX.sym("log_omega_b"), ca.SX.sym("log_omega_0")
+        extra: list[ca.SX] = []
+        g: list[ca.SX] = []
+        lbg: list[np.ndarray] = []
+        ubg: list[np.ndarray] = []
+
+        def add(expr: ca.SX, lo: float, hi: float) -> None:
+            expr = ca.vec(expr)
+            g.append(expr)
+            lbg.append(np.full(expr.numel(), lo))
+            ubg.append(np.full(expr.numel(), hi))
+
+        if st.mode == "rule":
+            assert self.fit is not None
+            Kd = self.fit(Kp)
+        else:
+            Kd, wn, zeta, pole = (ca.SX.sym(n) for n in ("Kd", "omega_n", "zeta", "p"))
+            extra = [Kd, wn, zeta, pole]
+            for residual in self._damping_residuals(Kp, Kd, wn, zeta, pole):
+                add(residual, 0.0, 0.0)
+        # parameters: loads, design load, weight, requirement levels
+        P_loads = ca.SX.sym("I_l", n_s)
+        P_design = ca.SX.sym("I_design")
+        P_weight = ca.SX.sym("weight")
+        names = st.requirements
+        P_levels = ca.SX.sym("levels", len(names))
+        level = {n: P_levels[i] for i, n in enumerate(names)}
+
+        d_l = st.d_l
+        maps = {n: casadi_map(self.spec, n) for n in ("H_ry", "H_qly", "L", "H_ru", "H_dy", "H_ny")}
+        nominal_ru = casadi_map(self.spec, "H_ru", nominal=True)
+        dc_ry = casadi_dc_value(self.spec, "H_ry", d_l=d_l)
+
+        def mag2(fn: ca.Function, omega: Any, I_l: Any) -> ca.SX:
+            w = ca.vec(omega).T
+            re, im = fn.map(w.numel())(w, Kp, Kd, wc, I_l, d_l)
+            return re * re + im * im
+
+        def value(fn: ca.Function, omega: Any, I_l: Any) -> tuple[ca.SX, ca.SX]:
+            return fn(omega, Kp, Kd, wc, I_l, d_l)
+
+        # objective: omega_b at the design load, omega_0 of H_qly
+        wb, w0 = ca.exp(lwb), ca.exp(lw0)
+        half_dc2 = 0.5 * dc_ry(Kp, Kd, wc, P_design) ** 2
+        add(mag2(maps["H_ry"], wb, P_design) / half_dc2 - 1.0, 0.0, 0.0)
+        add(mag2(maps["H_ry"], wb * BAND_BELOW, P_design) / half_dc2 - 1.0, 0.0, math.inf)
+        add(mag2(maps["H_qly"], w0, P_design) - 1.0, 0.0, 0.0)
+        add(mag2(maps["H_qly"], w0 * BAND_BELOW, P_design) - 1.0, -math.inf, 0.0)
+        f = P_weight / wb + (1.0 - P_weight) / w0
+
+        grid = np.geomspace(st.grid[0], st.grid[1], st.grid[2])
+        for i in range(n_s):
+            I_l = P_loads[i]
+            wg = ca.exp(lwg[i])
+            add(mag2(maps["L"], wg, I_l) - 1.0, 0.0, 0.0)
+            add(mag2(maps["L"], wg * BAND_ABOVE, I_l) - 1.0, -math.inf, 0.0)
+            re, im = value(maps["L"], wg, I_l)
+            if "phase_margin_deg" in level:
+                add(re + ca.cos(level["phase_margin_deg"] * math.pi / 180.0), 0.0, math.inf)
+            if "delay_margin_s" in level:
+                add(math.pi + ca.atan2(im, re) - wg * level["delay_margin_s"], 0.0, math.inf)
+            if "bandwidth_min" in level:
+                half = 0.5 * dc_ry(Kp, Kd, wc, I_l) ** 2
+                band = level["bandwidth_min"] * BAND_REQUIREMENT
+                add(mag2(maps["H_ry"], band, I_l) / half - 1.0, 0.0, math.inf)
+            for key, name in (("peak_ry_max_db", "H_ry"), ("peak_dy_max_db", "H_dy"),
+                              ("peak_ny_max_db", "H_ny")):
+                if key in level:
+                    add(mag2(maps[name], grid, I_l) / 10.0 ** (level[key] / 10.0) - 1.0, -math.inf, 0.0)
+            if "effort_max_db" in level and st.effort_map == "loaded":
+                add(mag2(maps["H_ru"], grid, I_l) / 10.0 ** (level["effort_max_db"] / 10.0) - 1.0,
+                    -math.inf, 0.0)
+        if "effort_max_db" in level and st.effort_map == "nominal":
+            bound = 10.0 ** (level["effort_max_db"] / 10.0)
+            add(mag2(nominal_ru, grid, 1.0) / bound - 1.0, -math.inf, 0.0)
+            add((self.spec.lam + Kp) ** 2 / bound - 1.0, -math.inf, 0.0)  # |H_ru^n(j inf)|
+
+        x = ca.vertcat(Kp, lwc, lwg, lwb, lw0, *extra)
+        p = ca.vertcat(P_loads, P_design, P_weight, P_levels)
+        self._n_x = x.numel()
+        self._n_s = n_s
+        self._levels = names
+        nlp = {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}
+        opts = {
+            "ipopt.print_level": 0,
+            "print_time": False,
+            "ipopt.sb": "yes",
+            "ipopt.tol": 1e-10,
+            "ipopt.max_iter": 500,
+            **{k if k.startswith("ipopt.") else f"ipopt.{k}": v for k, v in ipopt_options.items()},
+        }
+        self.solver = ca.nlpsol("seaopt", "ipopt", nlp, opts)
+        self._lbg = np.concatenate(lbg)
+        self._ubg = np.concatenate(ubg)
+        self._kd = ca.Function("Kd", [x], [Kd])
+
+    def _damping_residuals(self, Kp: ca.SX, Kd: ca.SX, wn: ca.SX, zeta: ca.SX, pole: ca.SX) -> list[ca.SX]:
+        nom = self.spec.nominal
+        chi = polyadd(list(nom.den), polymul(list(nom.torque_num), [Kd, Kp]))
+        lead = chi[0]
+        target = polymul([1.0, 2.0 * zeta * wn, wn * wn], [1.0, pole])
+        # relative residuals of the monic cubic's coefficients
+        return [(chi[k] / lead - target[k]) / (abs(float(nom.den[k] / nom.den[0])) + 1.0)
+                for k in range(1, 4)]
+
+    # ------------------------------------------------------------------ solving
+    def parameters(self, problem: TuningProblem) -> np.ndarray:
+        """Parameter vector of ``problem`` (its loads, levels and weight) for this structure."""
+        if NLPStructure.of(problem, self.structure.mode, self.structure.damping) != self.structure:
+            raise ValueError("problem has a different structure; build a new TuningNLP for it")
+        active = problem.requirements.active()
+        levels = [active[n] for n in self._levels]
+        return np.concatenate([
+            [ld.I_l for ld in problem.loads],
+            [problem.objective.design_load.I_l, problem.objective.weight],
+            levels,
+        ])
+
+    def bounds(self, problem: TuningProblem) -> tuple[np.ndarray, np.ndarray]:
+        """Box bounds of the decision vector from ``problem.bounds``."""
+        b = problem.bounds
+        wc_lo = max(b.wc[0], 1e-3 * b.wc[1])  # wc = 0 is no DOB at all; keep the log finite
+        lo = [b.Kp[0], math.log(wc_lo)] + [math.log(1e-2)] * self._n_s + [math.log(1e-2)] * 2
+        hi = [b.Kp[1], math.log(b.wc[1])] + [math.log(1e7)] * self._n_s + [math.log(1e7)] * 2
+        if self.structure.mode == "free":
+            zeta_lo = problem.damping_ratio
+            zeta_hi = problem.damping_ratio if self.structure.damping == "equal" else 10.0
+            lo += [b.Kd[0], 1e-3, zeta_lo, 1e-3]
+            hi += [b.Kd[1], 1e7, zeta_hi, 1e9]
+        return np.asarray(lo), np.asarray(hi)
+
+    def start(
+        self, Kp: float, Kd: float, wc: float, omega_g: list[float], omega_b: float, omega_0: float,
+        cubic: tuple[float, float, float] | None = None,
+    ) -> np.ndarray:
+        """Decision vector at a design whose crossovers are known (from the exact metrics)."""
+        x = [Kp, math.log(wc)] + [math.log(w) for w in omega_g] + [math.log(omega_b), math.log(omega_0)]
+        if self.structure.mode == "free":
+            assert cubic is not None
+            x += [Kd, *cubic]
+        return np.asarray(x, dtype=float)
+
+    def solve(self, x0: np.ndarray, problem: TuningProblem) -> RawSolve:
+        """Solve from ``x0`` with the parameters and bounds of ``problem`` (no rebuild)."""
+        lbx, ubx = self.bounds(problem)
+        x0 = np.clip(x0, lbx, ubx)
+        t0 = time.perf_counter()
+        sol = self.solver(x0=x0, p=self.parameters(problem), lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg)
+        elapsed = time.perf_counter() - t0
+        self.solves += 1
+        stats = self.solver.stats()
+        x = np.asarray(sol["x"]).ravel()
+        gval = np.asarray(sol["g"]).ravel()
+        viol = float(max(0.0, np.max(self._lbg - gval, initial=0.0), np.max(gval - self._ubg, initial=0.0)))
+        viol = max(viol, float(np.max(np.maximum(lbx - x, x - ubx), initial=0.0)))
+        n_s = self._n_s
+        return RawSolve(
+            x=x,
+            Kp=float(x[0]),
+            Kd=float(self._kd(x)),
+            wc=float(math.exp(x[1])),
+            objective=float(sol["f"]),
+            return_status=str(stats.get("return_status", "unknown")),
+            success=bool(stats.get("success", False)),
+            iterations=int(stats.get("iter_count", -1)),
+            solve_s=elapsed,
+            omega_b=float(math.exp(x[2 + n_s])),
+            omega_0=float(math.exp(x[3 + n_s])),
+            max_violation=viol,
+        )
