@@ -31,6 +31,9 @@ __all__ = [
 
 FilterKind = Literal["butterworth", "binomial"]
 
+#: largest DOB cut-off accepted [rad/s]: the top of the exact metrics' frequency range
+WC_MAX = 1e7
+
 
 @dataclass(frozen=True, kw_only=True)
 class Design:
@@ -43,7 +46,7 @@ class Design:
     Kd : float
         Derivative gain on the measured torque [s], >= 0.
     wc : float
-        Cut-off frequency of the DOB filter ``Q`` [rad/s], > 0.
+        Cut-off frequency of the DOB filter ``Q`` [rad/s], in ``(0, 1e7]``.
     """
 
     Kp: float
@@ -54,6 +57,9 @@ class Design:
         check_nonnegative("design", "Kp", self.Kp, "-")
         check_nonnegative("design", "Kd", self.Kd, "s")
         check_positive("design", "wc", self.wc, "rad/s")
+        if self.wc > WC_MAX:
+            # the exact metrics search crossings up to 1e7 rad/s; beyond, Q's coefficients lose meaning
+            raise ValidationError(f"`design.wc` must be in (0, {WC_MAX:g}] rad/s, got {self.wc!r}")
 
     def as_dict(self) -> dict[str, float]:
         """``{"Kp": ..., "Kd": ..., "wc": ...}``."""
@@ -83,10 +89,12 @@ class QFilter:
     def __post_init__(self) -> None:
         if self.kind not in ("butterworth", "binomial"):
             raise ValidationError(
-                f"`filter.kind` must be 'butterworth' or 'binomial', got {self.kind!r}"
+                f"`controller.filter` must be 'butterworth' or 'binomial', got {self.kind!r}"
             )
         if isinstance(self.order, bool) or not isinstance(self.order, int) or not 1 <= self.order <= 8:
-            raise ValidationError(f"`filter.order` must be an integer in [1, 8], got {self.order!r}")
+            raise ValidationError(
+                f"`controller.filter_order` must be an integer in [1, 8], got {self.order!r}"
+            )
 
     def normalised(self) -> list[float]:
         """Denominator of ``Q`` at ``omega_c = 1``, highest power first, constant exactly 1."""
@@ -138,7 +146,7 @@ def check_proper(filt: QFilter, act: Actuator) -> None:
     r = relative_degree(act.torque_num, act.den)
     if filt.order < r:
         raise ValidationError(
-            f"`filter.order` must be >= {r} (the relative degree of P_n) so that Q P_n^-1 is "
+            f"`controller.filter_order` must be >= {r} (the relative degree of P_n) so that Q P_n^-1 is "
             f"proper, got {filt.order}"
         )
 

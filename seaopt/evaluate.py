@@ -231,6 +231,7 @@ def evaluate(
     """
     spec = problem.spec()
     source = "given"
+    Design(Kp=Kp, Kd=0.0 if Kd is None else Kd, wc=wc)  # validate the user's numbers first
     if Kd is None:
         Kd = kd_for_damping(spec.nominal, Kp, problem.damping_ratio)
         source = "damping rule"

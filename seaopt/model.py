@@ -159,7 +159,7 @@ def log_spaced_loads(lo: float, hi: float, num: int, d_l: float = 0.0) -> tuple[
     if hi < lo:
         raise ValidationError(f"`loads`: I_l_max ({hi!r}) must be >= I_l_min ({lo!r})")
     if num < 1:
-        raise ValidationError(f"`loads.num` must be >= 1, got {num!r}")
+        raise ValidationError(f"`loads.count` must be >= 1, got {num!r}")
     values = np.geomspace(lo, hi, num) if num > 1 else np.array([lo])
     return tuple(Load(I_l=float(v), d_l=d_l) for v in values)
 

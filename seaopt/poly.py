@@ -7,12 +7,13 @@ serves the numpy, CasADi and rational evaluators.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-__all__ = ["polymul", "polyadd", "polyscale", "polyval", "strip_origin", "real_coeffs", "Rational", "Leading"]
+__all__ = ["polymul", "polyadd", "polyscale", "polyval", "strip_origin", "real_coeffs", "Leading"]
 
 Coeffs = list[Any]
 
@@ -74,76 +75,6 @@ def real_coeffs(p: Sequence[Any]) -> np.ndarray:
     return arr[nz[0]:] if nz.size else np.zeros(1)
 
 
-class Rational:
-    """A ratio of real polynomials, kept unreduced, for exact limits at ``s = 0``.
-
-    Only ``+ - * /`` are needed: the closed-loop formulas build their rational
-    forms with them. Exact zeros propagate through products and sums, so the
-    DC limit of a map with a removable singularity at the origin (a free load)
-    is read off its lowest-order coefficients without dividing 0/0.
-    """
-
-    __slots__ = ("num", "den")
-
-    def __init__(self, num: Sequence[Any], den: Sequence[Any] = (1.0,)) -> None:
-        self.num = np.asarray([float(c) for c in num])
-        self.den = np.asarray([float(c) for c in den])
-
-    @staticmethod
-    def lift(x: Any) -> Rational:
-        """``x`` as a :class:`Rational` (numbers become constants)."""
-        return x if isinstance(x, Rational) else Rational([x])
-
-    def __add__(self, other: Any) -> Rational:
-        o = Rational.lift(other)
-        num = np.polyadd(np.polymul(self.num, o.den), np.polymul(o.num, self.den))
-        return Rational(num, np.polymul(self.den, o.den))
-
-    __radd__ = __add__
-
-    def __neg__(self) -> Rational:
-        return Rational(-self.num, self.den)
-
-    def __sub__(self, other: Any) -> Rational:
-        return self + (-Rational.lift(other))
-
-    def __rsub__(self, other: Any) -> Rational:
-        return Rational.lift(other) - self
-
-    def __mul__(self, other: Any) -> Rational:
-        o = Rational.lift(other)
-        return Rational(np.polymul(self.num, o.num), np.polymul(self.den, o.den))
-
-    __rmul__ = __mul__
-
-    def __truediv__(self, other: Any) -> Rational:
-        o = Rational.lift(other)
-        return Rational(np.polymul(self.num, o.den), np.polymul(self.den, o.num))
-
-    def __rtruediv__(self, other: Any) -> Rational:
-        return Rational.lift(other) / self
-
-    def limit_at_origin(self) -> float:
-        """``lim_{s -> 0}`` of the ratio: 0, a finite value, or ``inf`` (signed)."""
-        kn = _origin_order(self.num)
-        kd = _origin_order(self.den)
-        if kn > kd:
-            return 0.0
-        a = self.num[len(self.num) - 1 - kn]
-        b = self.den[len(self.den) - 1 - kd]
-        if kn == kd:
-            return float(a / b)
-        return float(np.copysign(np.inf, a / b))
-
-
-def _origin_order(p: np.ndarray) -> int:
-    """Multiplicity of the root at ``s = 0`` (exact zeros only)."""
-    nz = np.flatnonzero(p[::-1])
-    if nz.size == 0:
-        raise ZeroDivisionError("identically zero polynomial")
-    return int(nz[0])
-
-
 def _is_zero(c: Any) -> bool:
     """Exact zero: a number equal to 0, or a CasADi expression that is structurally zero."""
     if isinstance(c, (int, float, np.floating)):
@@ -167,17 +98,20 @@ class Leading:
 
     __slots__ = ("coef", "order")
 
-    def __init__(self, coef: Any, order: int) -> None:
+    def __init__(self, coef: Any, order: float) -> None:
         self.coef = coef
         self.order = order
 
     @staticmethod
     def of_polynomial(p: Sequence[Any]) -> Leading:
-        """Leading term of a polynomial (coefficients highest power first)."""
+        """Leading term of a polynomial (coefficients highest power first).
+
+        The zero polynomial has order ``inf`` (it vanishes faster than any power).
+        """
         for k, c in enumerate(reversed(list(p))):
             if not _is_zero(c):
                 return Leading(c, k)
-        raise ZeroDivisionError("identically zero polynomial")
+        return Leading(0.0, math.inf)
 
     @staticmethod
     def ratio(num: Sequence[Any], den: Sequence[Any]) -> Leading:
@@ -211,12 +145,18 @@ class Leading:
 
     def __mul__(self, other: Any) -> Leading:
         o = Leading.lift(other)
+        if math.isinf(self.order) or math.isinf(o.order):
+            return Leading(0.0, math.inf)
         return Leading(self.coef * o.coef, self.order + o.order)
 
     __rmul__ = __mul__
 
     def __truediv__(self, other: Any) -> Leading:
         o = Leading.lift(other)
+        if math.isinf(o.order):
+            raise ZeroDivisionError("division by an identically zero function")
+        if math.isinf(self.order):
+            return self
         return Leading(self.coef / o.coef, self.order - o.order)
 
     def __rtruediv__(self, other: Any) -> Leading:

@@ -227,6 +227,8 @@ def problem_from_dict(data: dict[str, Any], default_name: str = "problem") -> Tu
         raise ProblemFileError(f"`plant.{missing[0]}` is required")
     plant = SEAParams(**{k: _number("plant", k, v) for k, v in plant_t.items()})
     loads = _loads(_table(data, "loads"))
+    if not loads:
+        raise ValidationError("`loads.I_l` must hold at least one load inertia [kg m^2], got []")
     ctrl = _take(
         _table(data, "controller"),
         "controller",
@@ -236,6 +238,7 @@ def problem_from_dict(data: dict[str, Any], default_name: str = "problem") -> Tu
     obj_t = _take(_table(data, "objective"), "objective", {"weight", "design_load"})
     grid_t = _take(_table(data, "grid"), "grid", {"omega_min", "omega_max", "points"})
     design_I = _number("objective", "design_load", obj_t.get("design_load", min(ld.I_l for ld in loads)))
+    check_positive("objective", "design_load", design_I, "kg m^2")
     d_l = loads[0].d_l
     return TuningProblem(
         name=str(data.get("name", default_name)),

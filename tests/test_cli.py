@@ -1,0 +1,181 @@
+"""``seaopt evaluate`` run in-process through :func:`seaopt.cli.main`, and once as a console script."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from numpy.testing import assert_allclose
+
+from seaopt.cli import main
+from seaopt.damping import kd_for_damping
+from seaopt.evaluate import evaluate
+from seaopt.model import TABLE1, lumped_actuator
+from seaopt.problem import load_problem
+
+PAPER = Path(__file__).parent.parent / "problems" / "paper.toml"
+# report: the previous H-infinity design K_p = 3, K_d = 0.019, w_c = 105.4
+HINF = ["--kp", "3", "--kd", "0.019", "--wc", "105.4"]
+
+SCENARIO_KEYS = {
+    "I_l", "stable", "dc_gain", "bandwidth", "w0db", "phase_margin_deg", "delay_margin_s",
+    "gain_margin_db", "effort_nominal_db", "objective",
+}
+
+
+def _run(argv: list[str]) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(argv)
+    return rc, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def hinf_json():
+    rc, out, err = _run(["evaluate", str(PAPER), *HINF, "--json"])
+    assert rc == 0 and err == ""
+    return json.loads(out)
+
+
+@pytest.fixture(scope="module")
+def rule_json():
+    rc, out, err = _run(["evaluate", str(PAPER), "--kp", "3", "--wc", "105.4", "--json"])
+    assert rc == 0 and err == ""
+    return json.loads(out)
+
+
+def test_table_output(capsys):
+    rc = main(["evaluate", str(PAPER), *HINF])
+    out, err = capsys.readouterr()
+    assert rc == 0
+    assert err == ""
+    assert "bandwidth" in out
+    assert "paper" in out and "given" in out
+    # the one scenario row starts with the load inertia of problems/paper.toml
+    rows = [line.split() for line in out.splitlines()]
+    assert any(row and row[0] == "0.04" for row in rows)
+
+
+def test_json_structure(hinf_json):
+    data = hinf_json
+    assert data["design"] == {"Kp": 3.0, "Kd": 0.019, "wc": 105.4}
+    assert data["kd_source"] == "given"
+    assert data["problem"] == "paper"
+    assert isinstance(data["scenarios"], list) and len(data["scenarios"]) == 1
+    scen = data["scenarios"][0]
+    assert SCENARIO_KEYS <= set(scen)
+    assert scen["I_l"] == 0.04
+    assert scen["stable"] is True
+    assert isinstance(data["requirements"], list)
+    names = {r["name"] for r in data["requirements"]}
+    assert {"stable", "phase_margin_deg", "delay_margin_s", "bandwidth_min", "effort_max_db"} <= names
+    for req in data["requirements"]:
+        assert {"limit", "value", "holds"} <= set(req)
+        assert isinstance(req["holds"], bool)
+    assert data["feasible"] is all(r["holds"] for r in data["requirements"])
+
+
+def test_json_requirement_limits_are_the_reports(hinf_json):
+    limits = {r["name"]: r["limit"] for r in hinf_json["requirements"]}
+    # formulation.md section 5
+    assert limits["phase_margin_deg"] == 45.0
+    assert limits["delay_margin_s"] == 1.25e-3
+    assert limits["bandwidth_min"] == 40.0
+    assert limits["effort_max_db"] == 15.0
+
+
+def test_json_matches_library_evaluate(hinf_json):
+    ev = evaluate(load_problem(PAPER), Kp=3.0, Kd=0.019, wc=105.4)
+    scen, m = hinf_json["scenarios"][0], ev.scenarios[0]
+    for key in ["dc_gain", "bandwidth", "w0db", "phase_margin_deg", "delay_margin_s", "effort_nominal_db",
+                "objective"]:
+        assert_allclose(scen[key], getattr(m, key), rtol=1e-15, atol=0.0)
+    assert scen["gain_margin_db"] == ("inf" if math.isinf(m.gain_margin_db) else m.gain_margin_db)
+    assert [r["holds"] for r in hinf_json["requirements"]] == [r.holds for r in ev.requirements]
+
+
+def test_json_values_are_sane(hinf_json):
+    scen = hinf_json["scenarios"][0]
+    for key in ["bandwidth", "w0db", "phase_margin_deg", "delay_margin_s", "objective"]:
+        assert isinstance(scen[key], float) and scen[key] > 0.0
+    assert 0.0 < scen["phase_margin_deg"] <= 180.0
+
+
+def test_kd_from_damping_rule(rule_json):
+    assert rule_json["kd_source"] == "damping rule"
+    kd = rule_json["design"]["Kd"]
+    # formulation.md section 5: K_d(3) = 0.0197 (report: 0.019)
+    assert_allclose(kd, 0.0197, rtol=1e-3, atol=0.0)
+    assert_allclose(kd, kd_for_damping(lumped_actuator(TABLE1), 3.0), rtol=1e-15, atol=0.0)
+
+
+def test_table_names_damping_rule(capsys):
+    assert main(["evaluate", str(PAPER), "--kp", "3", "--wc", "105.4"]) == 0
+    assert "damping rule" in capsys.readouterr().out
+
+
+def _bad_file(tmp_path: Path) -> Path:
+    path = tmp_path / "bad.toml"
+    path.write_text(PAPER.read_text(encoding="utf-8") + "\n[solver]\nmax_iter = 3\n", encoding="utf-8")
+    return path
+
+
+def _empty_loads(tmp_path: Path) -> Path:
+    path = tmp_path / "empty.toml"
+    text = PAPER.read_text(encoding="utf-8").replace("I_l = [0.04]", "I_l = []")
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+ERRORS = [
+    # (id, make problem path, extra arguments, substring of the message)
+    ("missing-file", lambda tmp: tmp / "missing.toml", ["--kp", "3", "--wc", "105.4"], "not found"),
+    ("bad-problem-file", _bad_file, ["--kp", "3", "--wc", "105.4"], "solver"),
+    ("negative-wc", lambda tmp: PAPER, ["--kp", "3", "--kd", "0.019", "--wc", "-1"], "design.wc"),
+    ("nan-wc", lambda tmp: PAPER, ["--kp", "3", "--kd", "0.019", "--wc", "nan"], "design.wc"),
+    ("negative-wc-rule", lambda tmp: PAPER, ["--kp", "3", "--wc", "-1"], "design.wc"),
+    ("nan-kd", lambda tmp: PAPER, ["--kp", "3", "--kd", "nan", "--wc", "105.4"], "design.Kd"),
+    ("unreachable-damping", lambda tmp: PAPER, ["--kp", "1e6", "--wc", "105.4"], "no K_d"),
+    ("empty-load-list", _empty_loads, ["--kp", "3", "--wc", "105.4"], "loads"),
+    ("overflowing-wc", lambda tmp: PAPER, ["--kp", "3", "--kd", "0.019", "--wc", "1e200"], "wc"),
+]
+
+
+@pytest.mark.parametrize(("make", "args", "phrase"), [e[1:] for e in ERRORS], ids=[e[0] for e in ERRORS])
+def test_error_paths(tmp_path, capsys, make, args, phrase):
+    rc = main(["evaluate", str(make(tmp_path)), *args])
+    out, err = capsys.readouterr()
+    assert rc == 2
+    assert out == ""
+    lines = err.splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("seaopt: error:")
+    assert "Traceback" not in err
+    assert phrase in lines[0]
+
+
+def _console_script() -> str:
+    candidate = Path(sys.executable).parent / "seaopt"
+    if candidate.is_file():
+        return str(candidate)
+    found = shutil.which("seaopt")
+    assert found is not None, "the seaopt console script is not installed"
+    return found
+
+
+def test_console_script_exits_2_on_missing_file(tmp_path):
+    proc = subprocess.run(
+        [_console_script(), "evaluate", str(tmp_path / "missing.toml"), "--kp", "3", "--wc", "105.4"],
+        capture_output=True, text=True, timeout=60, check=False,
+    )
+    assert proc.returncode == 2
+    assert proc.stdout == ""
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("seaopt: error:") and "not found" in lines[0]
