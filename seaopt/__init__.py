@@ -6,11 +6,15 @@ from .controller import QFilter as QFilter
 from .errors import ProblemFileError as ProblemFileError
 from .errors import SeaoptError as SeaoptError
 from .errors import ValidationError as ValidationError
+from .evaluate import Evaluation as Evaluation
+from .evaluate import evaluate as evaluate
 from .model import TABLE1 as TABLE1
 from .model import Load as Load
 from .model import SEAParams as SEAParams
 from .model import lumped_actuator as lumped_actuator
 from .model import three_body_actuator as three_body_actuator
+from .problem import TuningProblem as TuningProblem
+from .problem import load_problem as load_problem
 from .requirements import Requirements as Requirements
 from .responses import MAPS as MAPS
 from .responses import LoopSpec as LoopSpec
@@ -21,6 +25,10 @@ __all__ = [
     "Design",
     "QFilter",
     "ProblemFileError",
+    "Evaluation",
+    "evaluate",
+    "TuningProblem",
+    "load_problem",
     "SeaoptError",
     "ValidationError",
     "TABLE1",

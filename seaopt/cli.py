@@ -26,12 +26,13 @@ def _parser() -> argparse.ArgumentParser:
     ev.add_argument("--kd", type=float, default=None, help="derivative gain K_d [s] (default: damping rule)")
     ev.add_argument("--wc", type=float, required=True, help="DOB filter cut-off w_c [rad/s]")
     ev.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
+    ev.add_argument("--no-check", action="store_true", help="skip the python-control cross-check")
     return parser
 
 
 def _evaluate(args: argparse.Namespace) -> int:
     problem = load_problem(args.problem)
-    ev = evaluate(problem, Kp=args.kp, Kd=args.kd, wc=args.wc)
+    ev = evaluate(problem, Kp=args.kp, Kd=args.kd, wc=args.wc, check=not args.no_check)
     if args.json:
         print(json.dumps(ev.to_dict(), indent=2, allow_nan=False))
     else:

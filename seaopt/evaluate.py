@@ -10,13 +10,23 @@ import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
+from .check import CrossCheck, cross_check
 from .controller import Design
 from .damping import kd_for_damping
 from .metrics import MetricGrid, ScenarioMetrics, scenario_metrics
 from .problem import TuningProblem
 from .requirements import Requirements
 
-__all__ = ["RequirementCheck", "Evaluation", "evaluate", "check_requirements", "REQUIREMENT_INFO"]
+__all__ = [
+    "RequirementCheck",
+    "Evaluation",
+    "evaluate",
+    "check_requirements",
+    "REQUIREMENT_INFO",
+    "scenario_dict",
+    "requirement_dict",
+    "check_dict",
+]
 
 Sense = Literal["min", "max"]
 
@@ -114,6 +124,8 @@ class Evaluation:
         Report eq. 14 at the design load [s/rad].
     requirements : tuple of RequirementCheck
         Every active requirement and stability.
+    check : CrossCheck or None
+        The python-control cross-check of every scenario's metrics (``None`` if not run).
     """
 
     problem: str
@@ -123,6 +135,7 @@ class Evaluation:
     design_point: ScenarioMetrics
     objective: float
     requirements: tuple[RequirementCheck, ...]
+    check: CrossCheck | None = None
 
     @property
     def feasible(self) -> bool:
@@ -144,7 +157,22 @@ class Evaluation:
             "feasible": self.feasible,
             "scenarios": [scenario_dict(m) for m in self.scenarios],
             "requirements": [requirement_dict(r) for r in self.requirements],
+            "check": None if self.check is None else check_dict(self.check),
         }
+
+
+def check_dict(c: CrossCheck) -> dict[str, Any]:
+    """JSON-ready summary of a cross-check: verdict, worst ratio and the disagreements."""
+    return {
+        "agrees": c.agrees,
+        "max_discrepancy": _json(c.max_discrepancy),
+        "comparisons": len(c.comparisons),
+        "disagreements": [
+            {"metric": d.metric, "I_l": d.I_l, "seaopt": _json(d.seaopt), "control": _json(d.control),
+             "tolerance": d.tolerance}
+            for d in c.disagreements
+        ],
+    }
 
 
 def scenario_dict(m: ScenarioMetrics) -> dict[str, Any]:
@@ -203,6 +231,7 @@ def evaluate(
     wc: float,
     Kd: float | None = None,
     grid: MetricGrid | None = None,
+    check: bool = True,
 ) -> Evaluation:
     """Exact metrics and requirement checks of one design on ``problem``.
 
@@ -218,6 +247,8 @@ def evaluate(
         Derivative gain [s]; by default from the damping rule at ``Kp``.
     grid : MetricGrid, optional
         Bracketing grid of the exact metrics.
+    check : bool
+        Also recompute every metric through python-control (:func:`seaopt.check.cross_check`).
 
     Examples
     --------
@@ -226,8 +257,8 @@ def evaluate(
     >>> import dataclasses
     >>> p = problem_from_dict({"plant": dataclasses.asdict(TABLE1), "loads": {"I_l": [0.04]}})
     >>> ev = evaluate(p, Kp=3.0, Kd=0.019, wc=105.4)
-    >>> round(ev.scenarios[0].phase_margin_deg, 1), ev.violated
-    (84.1, ('bandwidth_min',))
+    >>> round(ev.scenarios[0].phase_margin_deg, 1), ev.violated, ev.check.agrees
+    (84.1, ('bandwidth_min',), True)
     """
     spec = problem.spec()
     source = "given"
@@ -250,4 +281,5 @@ def evaluate(
         design_point=point,
         objective=point.objective,
         requirements=check_requirements(problem.requirements, scenarios),
+        check=cross_check(spec, design, problem.loads, scenarios) if check else None,
     )

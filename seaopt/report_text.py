@@ -5,9 +5,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from .check import CrossCheck
 from .evaluate import REQUIREMENT_INFO, Evaluation
 
-__all__ = ["format_table", "evaluation_text"]
+__all__ = ["format_table", "evaluation_text", "check_text"]
 
 
 def _fmt(x: float, digits: int = 4) -> str:
@@ -65,7 +66,21 @@ def evaluation_text(ev: Evaluation) -> str:
         "load (DOB integrator cancelling the load's zero)."
     )
     obj = f"objective (report eq. 14) at I_l = {ev.design_point.I_l:g}: {ev.objective:.6g} s/rad"
-    return "\n\n".join([head, scen, reqs, f"{obj}\n{verdict}", origin])
+    parts = [head, scen, reqs, f"{obj}\n{verdict}"]
+    if ev.check is not None:
+        parts.append(check_text(ev.check))
+    return "\n\n".join(parts + [origin])
+
+
+def check_text(c: CrossCheck) -> str:
+    """One line (plus one per disagreement) on the python-control cross-check."""
+    if c.agrees:
+        return (f"python-control cross-check: all {len(c.comparisons)} metrics agree "
+                f"(worst discrepancy {c.max_discrepancy:.2g} of its tolerance)")
+    lines = [f"python-control cross-check: {len(c.disagreements)} DISAGREEMENT(S)"]
+    lines += [f"  {d.metric} at I_l = {d.I_l:g}: seaopt {d.seaopt:.8g}, python-control {d.control:.8g} "
+              f"(tolerance {d.tolerance:.2g})" for d in c.disagreements]
+    return "\n".join(lines)
 
 
 def _label(name: str) -> str:
