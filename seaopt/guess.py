@@ -23,7 +23,7 @@ from .metrics import stability
 from .problem import TuningProblem
 from .responses import batch_response, dc_value
 
-__all__ = ["GridPoint", "GridGuess", "grid_guess"]
+__all__ = ["GridPoint", "GridGuess", "Landscape", "landscape", "grid_bounds", "grid_guess"]
 
 OMEGA = np.geomspace(1e-1, 1e6, 701)
 
@@ -96,6 +96,110 @@ def _margins(L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return pm, dm
 
 
+@dataclass(frozen=True)
+class Landscape:
+    """Sampled objective and requirement slacks on a ``(K_p, w_c)`` grid.
+
+    Attributes
+    ----------
+    Kp, wc, Kd : numpy.ndarray
+        The grid, shape ``(N1, N2)`` each (``Kd`` from the damping rule given).
+    objective : numpy.ndarray
+        Report eq. 14 at the design load (``inf`` where a crossing is missing).
+    slack : dict of str to numpy.ndarray
+        Per requirement (and ``"stable"``), the worst slack over the scenarios,
+        relative to the level: >= 0 where it holds.
+    """
+
+    Kp: np.ndarray
+    wc: np.ndarray
+    Kd: np.ndarray
+    objective: np.ndarray
+    slack: dict[str, np.ndarray]
+
+    @property
+    def violation(self) -> np.ndarray:
+        """Sum of the relative violations (0 where every requirement holds)."""
+        total = np.zeros(self.Kp.shape)
+        for v in self.slack.values():
+            total += np.where(np.isnan(v), 1.0, np.maximum(0.0, -v))
+        return total
+
+
+def landscape(
+    problem: TuningProblem, kd_of: Callable[[np.ndarray], np.ndarray], kp: np.ndarray, wc: np.ndarray
+) -> Landscape:
+    """Evaluate objective and every requirement on the grid ``kp x wc`` (vectorised).
+
+    Parameters
+    ----------
+    problem : TuningProblem
+        Problem (loads, requirements, objective).
+    kd_of : callable
+        ``K_d`` for an array of ``K_p`` (the damping rule or its fit).
+    kp, wc : numpy.ndarray
+        1-D grids of ``K_p`` [-] and ``w_c`` [rad/s] (``w_c > 0``).
+    """
+    spec, req = problem.spec(), problem.requirements
+    KP, WC = np.meshgrid(np.asarray(kp, float), np.asarray(wc, float), indexing="ij")
+    Kp, wcs = KP.ravel(), WC.ravel()
+    # a fit can dip below 0 between its samples; K_d >= 0 is physical
+    Kd = np.clip(np.asarray(kd_of(Kp), dtype=float).ravel(), 0.0, None)
+    designs = [Design(Kp=float(a), Kd=float(c), wc=float(w)) for a, c, w in zip(Kp, Kd, wcs, strict=True)]
+    active = req.active()
+    slack: dict[str, np.ndarray] = {}
+
+    def worst(name: str, value: np.ndarray, sense: str) -> None:
+        limit = active[name]
+        rel = ((value - limit) if sense == "min" else (limit - value)) / max(abs(limit), 1e-12)
+        rel = np.where(np.isnan(rel), -np.inf, rel)
+        slack[name] = np.minimum(slack.get(name, np.inf), rel)
+
+    if "effort_max_db" in active and req.effort_map == "nominal":
+        h = np.abs(batch_response(spec, "H_ru", Kp, Kd, wcs, OMEGA, None))
+        worst("effort_max_db", 20 * np.log10(np.maximum(h.max(axis=1), spec.lam + Kp)), "max")
+    stable = np.ones(Kp.size, dtype=bool)
+    for load in problem.loads:
+        pm, dm = _margins(batch_response(spec, "L", Kp, Kd, wcs, OMEGA, load))
+        if "phase_margin_deg" in active:
+            worst("phase_margin_deg", pm, "min")
+        if "delay_margin_s" in active:
+            worst("delay_margin_s", dm, "min")
+        if "bandwidth_min" in active:
+            dc = np.array([dc_value(spec, "H_ry", d, load) for d in designs])
+            h_ry = np.abs(batch_response(spec, "H_ry", Kp, Kd, wcs, OMEGA, load))
+            worst("bandwidth_min", _first_crossing(h_ry, dc / math.sqrt(2)), "min")
+        for key, name in PEAKS:
+            if key in active and (name != "H_ru" or req.effort_map == "loaded"):
+                h = np.abs(batch_response(spec, name, Kp, Kd, wcs, OMEGA, load)).max(axis=1)
+                worst(key, 20 * np.log10(h), "max")
+        stable &= np.array([stability(spec, d, load).stable for d in designs])
+    slack["stable"] = np.where(stable, 0.0, -1.0)
+    dload = problem.objective.design_load
+    dc = np.array([dc_value(spec, "H_ry", d, dload) for d in designs])
+    wb = _first_crossing(np.abs(batch_response(spec, "H_ry", Kp, Kd, wcs, OMEGA, dload)), dc / math.sqrt(2))
+    w0 = _first_crossing(np.abs(batch_response(spec, "H_qly", Kp, Kd, wcs, OMEGA, dload)), np.ones(Kp.size))
+    w = problem.objective.weight
+    obj = w / wb + (1 - w) / w0
+    shape = KP.shape
+    return Landscape(
+        Kp=KP, wc=WC, Kd=Kd.reshape(shape),
+        objective=np.where(np.isnan(obj), np.inf, obj).reshape(shape),
+        slack={k: v.reshape(shape) for k, v in slack.items()},
+    )
+
+
+PEAKS = (("peak_ry_max_db", "H_ry"), ("peak_dy_max_db", "H_dy"), ("peak_ny_max_db", "H_ny"),
+         ("effort_max_db", "H_ru"))
+
+
+def grid_bounds(problem: TuningProblem, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """The guess grid: ``N1`` values of ``K_p`` and ``N2`` of ``w_c``, bounds included."""
+    b = problem.bounds
+    return (np.linspace(b.Kp[0], b.Kp[1], shape[0]),
+            np.linspace(max(b.wc[0], 1e-3 * b.wc[1]), b.wc[1], shape[1]))
+
+
 def grid_guess(
     problem: TuningProblem,
     kd_of: Callable[[np.ndarray], np.ndarray],
@@ -115,52 +219,12 @@ def grid_guess(
     k : int
         Number of starts to return (multi-start).
     """
-    spec, b, req = problem.spec(), problem.bounds, problem.requirements
-    kp1 = np.linspace(b.Kp[0], b.Kp[1], shape[0])
-    wc1 = np.linspace(max(b.wc[0], 1e-3 * b.wc[1]), b.wc[1], shape[1])
-    Kp, wc = (a.ravel() for a in np.meshgrid(kp1, wc1, indexing="ij"))
-    Kd = np.asarray(kd_of(Kp), dtype=float).ravel()
-    Kd = np.clip(Kd, 0.0, None)  # a fit can dip below 0 between samples; K_d >= 0 is physical
-    designs = [Design(Kp=float(a), Kd=float(c), wc=float(w)) for a, c, w in zip(Kp, Kd, wc, strict=True)]
-    viol = np.zeros(Kp.size)
-
-    def need(value: np.ndarray, limit: float, sense: str) -> None:
-        slack = (value - limit) if sense == "min" else (limit - value)
-        viol[:] += np.where(np.isnan(slack), 1.0, np.maximum(0.0, -slack) / max(abs(limit), 1e-12))
-
-    active = req.active()
-    if "effort_max_db" in active and req.effort_map == "nominal":
-        h = np.abs(batch_response(spec, "H_ru", Kp, Kd, wc, OMEGA, None))
-        peak = np.maximum(h.max(axis=1), spec.lam + Kp)
-        need(20 * np.log10(peak), active["effort_max_db"], "max")
-    for load in problem.loads:
-        L = batch_response(spec, "L", Kp, Kd, wc, OMEGA, load)
-        pm, dm = _margins(L)
-        if "phase_margin_deg" in active:
-            need(pm, active["phase_margin_deg"], "min")
-        if "delay_margin_s" in active:
-            need(dm, active["delay_margin_s"], "min")
-        if "bandwidth_min" in active:
-            dc = np.array([dc_value(spec, "H_ry", d, load) for d in designs])
-            h_ry = np.abs(batch_response(spec, "H_ry", Kp, Kd, wc, OMEGA, load))
-            need(_first_crossing(h_ry, dc / math.sqrt(2)), active["bandwidth_min"], "min")
-        for key, name in (("peak_ry_max_db", "H_ry"), ("peak_dy_max_db", "H_dy"), ("peak_ny_max_db", "H_ny"),
-                          ("effort_max_db", "H_ru")):
-            if key in active and (name != "H_ru" or req.effort_map == "loaded"):
-                h = np.abs(batch_response(spec, name, Kp, Kd, wc, OMEGA, load)).max(axis=1)
-                need(20 * np.log10(h), active[key], "max")
-        unstable = np.array([not stability(spec, d, load).stable for d in designs])
-        viol += unstable.astype(float)
-    dload = problem.objective.design_load
-    dc = np.array([dc_value(spec, "H_ry", d, dload) for d in designs])
-    wb = _first_crossing(np.abs(batch_response(spec, "H_ry", Kp, Kd, wc, OMEGA, dload)), dc / math.sqrt(2))
-    w0 = _first_crossing(np.abs(batch_response(spec, "H_qly", Kp, Kd, wc, OMEGA, dload)), np.ones(Kp.size))
-    w = problem.objective.weight
-    obj = w / wb + (1 - w) / w0
-    obj = np.where(np.isnan(obj), np.inf, obj)
+    land = landscape(problem, kd_of, *grid_bounds(problem, shape))
+    viol = land.violation.ravel()
+    obj = land.objective.ravel()
     points = tuple(
         GridPoint(float(a), float(c), float(e), float(o), float(v), bool(v == 0.0 and np.isfinite(o)))
-        for a, c, e, o, v in zip(Kp, Kd, wc, obj, viol, strict=True)
+        for a, c, e, o, v in zip(land.Kp.ravel(), land.Kd.ravel(), land.wc.ravel(), obj, viol, strict=True)
     )
     feasible = [p for p in points if p.feasible]
     if feasible:
