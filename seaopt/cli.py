@@ -1,4 +1,4 @@
-"""Command-line interface: ``seaopt evaluate`` (and the later ``tune``)."""
+"""Command-line interface: ``seaopt tune`` and ``seaopt evaluate``."""
 
 from __future__ import annotations
 
@@ -6,11 +6,14 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from .errors import SeaoptError
 from .evaluate import evaluate
 from .problem import load_problem
-from .report_text import evaluation_text
+from .references import PREVIOUS_DESIGN, REPORT_DESIGN
+from .report_text import evaluation_text, tune_text
+from .solve import Tuner
 
 __all__ = ["main"]
 
@@ -27,7 +30,55 @@ def _parser() -> argparse.ArgumentParser:
     ev.add_argument("--wc", type=float, required=True, help="DOB filter cut-off w_c [rad/s]")
     ev.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     ev.add_argument("--no-check", action="store_true", help="skip the python-control cross-check")
+    tu = sub.add_parser("tune", help="optimise the design (CasADi + IPOPT) and check it exactly")
+    tu.add_argument("problem", help="problem file (TOML), e.g. problems/paper.toml")
+    tu.add_argument("--mode", choices=("rule", "free"), default="rule",
+                    help="Kd from the damping-rule fit (default) or a free variable with damping >= zeta")
+    tu.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
+    tu.add_argument("--plot", metavar="DIR", default=None,
+                    help="save the objective landscape (report Fig. 7) as DIR/landscape.png")
     return parser
+
+
+def _tune(args: argparse.Namespace) -> int:
+    problem = load_problem(args.problem)
+    if args.plot is not None:
+        check_writable(args.plot)
+    tuner = Tuner(mode=args.mode)
+    result = tuner.tune(problem)
+    rows = [
+        ("report", evaluate(problem, **REPORT_DESIGN.as_dict(), check=False)),
+        ("previous H-inf", evaluate(problem, **PREVIOUS_DESIGN.as_dict(), check=False)),
+        ("seaopt", result.evaluation),
+    ]
+    if args.json:
+        data = result.to_dict()
+        data["comparison"] = {label: {"design": ev.design.as_dict(), "objective": ev.objective,
+                                      "feasible": ev.feasible, "violated": list(ev.violated)}
+                              for label, ev in rows}
+        print(json.dumps(data, indent=2, allow_nan=False))
+    else:
+        print(tune_text(result, rows))
+    if args.plot is not None:
+        from . import plots
+
+        fig = plots.objective_landscape(problem, tuner.fit(problem) if args.mode == "rule" else
+                                        tuner._kd_of(problem), result=result)
+        path = plots.save(fig, Path(args.plot) / "landscape.png")
+        print(f"saved {path}", file=sys.stderr)
+    return 0 if result.success else 1
+
+
+def check_writable(directory: str) -> None:
+    """Create ``directory`` if needed and fail early, in one line, if it cannot be written."""
+    path = Path(directory)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".seaopt-write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as err:
+        raise SeaoptError(f"cannot write to {path}: {err.strerror or err}") from err
 
 
 def _evaluate(args: argparse.Namespace) -> int:
@@ -44,7 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (2 for bad input, with a one-line message)."""
     args = _parser().parse_args(argv)
     try:
-        return _evaluate(args)
+        return _tune(args) if args.command == "tune" else _evaluate(args)
     except SeaoptError as err:
         print(f"seaopt: error: {err}", file=sys.stderr)
         return 2

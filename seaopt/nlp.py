@@ -310,6 +310,8 @@ class TuningNLP:
         gval = np.asarray(sol["g"]).ravel()
         viol = float(max(0.0, np.max(self._lbg - gval, initial=0.0), np.max(gval - self._ubg, initial=0.0)))
         viol = max(viol, float(np.max(np.maximum(lbx - x, x - ubx), initial=0.0)))
+        # IPOPT relaxes bounds by ~1e-8 internally (and does not project failed solves back)
+        x = np.clip(x, lbx, ubx)
         n_s = self._n_s
         return RawSolve(
             x=x,

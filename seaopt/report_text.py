@@ -7,8 +7,9 @@ from collections.abc import Sequence
 
 from .check import CrossCheck
 from .evaluate import REQUIREMENT_INFO, Evaluation
+from .solve import TuneResult
 
-__all__ = ["format_table", "evaluation_text", "check_text"]
+__all__ = ["format_table", "evaluation_text", "check_text", "comparison_text", "tune_text"]
 
 
 def _fmt(x: float, digits: int = 4) -> str:
@@ -81,6 +82,40 @@ def check_text(c: CrossCheck) -> str:
     lines += [f"  {d.metric} at I_l = {d.I_l:g}: seaopt {d.seaopt:.8g}, python-control {d.control:.8g} "
               f"(tolerance {d.tolerance:.2g})" for d in c.disagreements]
     return "\n".join(lines)
+
+
+def comparison_text(rows: Sequence[tuple[str, Evaluation]]) -> str:
+    """Designs side by side: gains, exact metrics (worst over the scenarios) and objective."""
+    header = ["design", "K_p", "K_d s", "w_c rad/s", "w_b rad/s", "w_0dB rad/s", "PM deg", "DM ms",
+              "GM dB", "effort dB", "objective", "feasible"]
+    body = []
+    for label, ev in rows:
+        sc = ev.scenarios
+        body.append([
+            label, ev.design.Kp, ev.design.Kd, ev.design.wc,
+            min(m.bandwidth for m in sc), ev.design_point.w0db,
+            min(m.phase_margin_deg for m in sc), 1e3 * min(m.delay_margin_s for m in sc),
+            min((m.gain_margin_db for m in sc), key=abs), max(m.effort_nominal_db for m in sc),
+            ev.objective, ev.feasible,
+        ])
+    return format_table(header, body)
+
+
+def tune_text(result: TuneResult, comparison: Sequence[tuple[str, Evaluation]]) -> str:
+    """Human summary of a :class:`~seaopt.solve.TuneResult` with a comparison table."""
+    s, g = result.solver, result.initial_guess
+    lines = [
+        f"problem {result.problem}: {result.status.upper()} - {result.message}",
+        f"solver {s.name}: {s.return_status} after {s.iterations} iterations; "
+        f"build {s.build_s:.3f} s, solve {s.solve_s:.3f} s ({s.solves} solve(s), {s.refinements} "
+        "grid refinement(s))",
+        f"initial guess (10 x 10 grid, {'feasible' if result.guess_feasible else 'NO feasible point'}): "
+        f"Kp = {g.Kp:.4g}, Kd = {g.Kd:.4g} s, wc = {g.wc:.4g} rad/s, objective {g.objective:.4g}",
+        "sampled vs exact: " + ", ".join(f"{k} {a:.6g} / {b:.6g}" for k, (a, b) in result.sampled.items())
+        + f" (max relative error {result.max_sampling_error:.1e})",
+    ]
+    parts = ["\n".join(lines), comparison_text(comparison), evaluation_text(result.evaluation)]
+    return "\n\n".join(parts)
 
 
 def _label(name: str) -> str:

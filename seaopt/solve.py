@@ -327,6 +327,7 @@ def _result(
     else:
         status = "optimal"
         message = "IPOPT converged; every requirement holds exactly in every scenario"
+    ev = dataclasses.replace(ev, kd_source="damping-rule fit" if mode == "rule" else "decision variable")
     return TuneResult(
         problem=problem.name, mode=mode, status=status, message=message, design=ev.design,
         objective=ev.objective, solver=info, initial_guess=guess.best, guess_feasible=guess.feasible,

@@ -179,3 +179,55 @@ def test_console_script_exits_2_on_missing_file(tmp_path):
     assert proc.stdout == ""
     lines = proc.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("seaopt: error:") and "not found" in lines[0]
+
+
+# --------------------------------------------------------------------------- seaopt tune
+
+@pytest.fixture(scope="module")
+def tune_json():
+    rc, out, err = _run(["tune", str(PAPER), "--json"])
+    assert rc == 0, err
+    return json.loads(out)
+
+
+def test_tune_json_keys(tune_json):
+    assert tune_json["status"] == "optimal"
+    assert set(tune_json["design"]) == {"Kp", "Kd", "wc"}
+    assert {"name", "iterations", "build_s", "solve_s"} <= set(tune_json["solver"])
+    assert {"Kp", "wc", "objective"} <= set(tune_json["initial_guess"])
+    assert tune_json["check"]["agrees"] is True
+    assert isinstance(tune_json["check"]["max_discrepancy"], float)
+    assert SCENARIO_KEYS <= set(tune_json["scenarios"][0])
+    assert all(r["holds"] for r in tune_json["requirements"])
+    assert set(tune_json["comparison"]) == {"report", "previous H-inf", "seaopt"}
+    assert tune_json["comparison"]["report"]["feasible"] is False
+
+
+def test_tune_table_has_the_comparison(capsys):
+    rc = main(["tune", str(PAPER)])
+    out = capsys.readouterr().out
+    assert rc == 0
+    for label in ("report", "previous H-inf", "seaopt", "OPTIMAL", "Solve_Succeeded", "initial guess"):
+        assert label in out
+
+
+def test_tune_infeasible_exits_1(tmp_path):
+    text = PAPER.read_text().replace("delay_margin_s = 1.25e-3", "delay_margin_s = 10.0e-3")
+    text = text.replace("bandwidth_min = 40.0", "bandwidth_min = 300.0")
+    bad = tmp_path / "infeasible.toml"
+    bad.write_text(text)
+    rc, out, err = _run(["tune", str(bad), "--json"])
+    assert rc == 1
+    data = json.loads(out)
+    assert data["status"] == "infeasible"
+    assert {"delay_margin_s", "bandwidth_min"} <= set(data["violated"])
+    assert "Traceback" not in err
+
+
+def test_tune_bad_file_and_unwritable_plot_dir(tmp_path):
+    rc, _, err = _run(["tune", str(tmp_path / "missing.toml")])
+    assert rc == 2 and err.count("\n") == 1 and err.startswith("seaopt: error:")
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    rc, _, err = _run(["tune", str(PAPER), "--plot", str(blocker / "sub")])
+    assert rc == 2 and err.count("\n") == 1 and "cannot write" in err
