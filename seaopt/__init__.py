@@ -19,6 +19,9 @@ from .requirements import Requirements as Requirements
 from .responses import MAPS as MAPS
 from .responses import LoopSpec as LoopSpec
 from .responses import frequency_response as frequency_response
+from .solve import Tuner as Tuner
+from .solve import TuneResult as TuneResult
+from .solve import tune as tune
 
 __all__ = [
     "BUTTERWORTH2",
@@ -40,6 +43,9 @@ __all__ = [
     "MAPS",
     "LoopSpec",
     "frequency_response",
+    "Tuner",
+    "TuneResult",
+    "tune",
 ]
 
 __version__ = "0.1.0"
