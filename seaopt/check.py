@@ -37,7 +37,13 @@ from .controller import Design
 from .metrics import ScenarioMetrics
 from .model import Load
 from .responses import LoopSpec
-from .systems import closed_loop, closed_loop_poles, loop_gain_system, map_response
+from .systems import (
+    channel_response,
+    closed_loop,
+    closed_loop_poles,
+    loop_gain_system,
+    map_response,
+)
 
 __all__ = ["Comparison", "CrossCheck", "cross_check", "TOLERANCES"]
 
@@ -145,12 +151,13 @@ def _first_dense_crossing(mag: np.ndarray, level: float) -> float:
     return math.exp(lw[i] - g[i] * (lw[i + 1] - lw[i]) / (g[i + 1] - g[i]))
 
 
-def _hinf(sys: ct.StateSpace) -> float:
+def _hinf(sys: ct.StateSpace, out: str, inp: str) -> float:
     """H-infinity norm by scipy's route and the dense grid; the larger (both are lower bounds)."""
+    siso = sys[sys.output_labels.index(out), sys.input_labels.index(inp)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        value = float(ct.norm(sys, "inf", method="scipy"))
-    grid = float(np.max(np.abs(sys(1j * DENSE)).ravel()))
+        value = float(ct.norm(siso, "inf", method="scipy"))
+    grid = float(np.max(np.abs(channel_response(sys, out, inp, DENSE))))
     return max(value, grid)
 
 
@@ -169,7 +176,7 @@ def _scenario(spec: LoopSpec, design: Design, load: Load, m: ScenarioMetrics) ->
     out.append(_compare("bandwidth", I_l, m.bandwidth, _first_crossing_of(ry, abs(dc) / math.sqrt(2.0))))
     qly = np.abs(map_response(spec, "H_qly", design, DENSE, load))
     out.append(_compare("w0db", I_l, m.w0db, _first_dense_crossing(qly, 1.0)))
-    effort = 20.0 * math.log10(_hinf(closed_loop(spec, design, None)[1, 0]))
+    effort = 20.0 * math.log10(_hinf(closed_loop(spec, design, None), "u", "r"))
     out.append(_compare("effort_nominal_db", I_l, m.effort_nominal_db, effort))
     poles = closed_loop_poles(spec, design, load)
     scale = max(float(np.max(np.abs(poles))), 1.0)

@@ -135,7 +135,7 @@ class DampingFit:
     lo, hi : float
         ``K_p`` interval of the fit.
     max_error : float
-        Largest ``|fit - exact|`` [s] on a dense check grid (4x the fitting points).
+        Largest ``|fit - exact|`` [s] on a check grid of 3x the fitting points.
     zeta : float
         Damping ratio the fit was made for.
     """
@@ -167,7 +167,7 @@ def fit_damping_rule(
     hi: float = 20.0,
     degree: int = 8,
     zeta: float = ZETA_DEFAULT,
-    points: int = 81,
+    points: int = 41,
 ) -> DampingFit:
     """Least-squares fit of the exact ``K_d(K_p)`` over ``[lo, hi]`` (report: degree 8)."""
     if not hi > lo:
@@ -178,7 +178,7 @@ def fit_damping_rule(
     kd = np.array([kd_for_damping(nominal, float(k), zeta) for k in kp])
     cheb = np.polynomial.Chebyshev.fit(kp, kd, degree, domain=[lo, hi])
     fit = DampingFit(tuple(float(c) for c in cheb.coef), float(lo), float(hi), 0.0, zeta)
-    check = np.linspace(lo, hi, 4 * points)
+    check = np.linspace(lo, hi, 3 * points)
     exact = np.array([kd_for_damping(nominal, float(k), zeta) for k in check])
     err = float(np.max(np.abs(fit(check) - exact)))
     return DampingFit(fit.coef, fit.lo, fit.hi, err, zeta)

@@ -426,10 +426,21 @@ def loop_gain_system(spec: LoopSpec, design: Design, load: Load | None = None) -
     return ct.ss(sys.A, sys.B, -sys.C, -sys.D, inputs=["tau_m"], outputs=["u_return"])
 
 
-def _channel(sys: ct.StateSpace, out: str, inp: str, s: np.ndarray) -> np.ndarray:
-    """One channel of ``sys`` at the complex frequencies ``s``, shape ``(n_omega,)``."""
+def channel_response(sys: ct.StateSpace, out: str, inp: str, omega: np.ndarray) -> np.ndarray:
+    """One channel ``C_i (sI - A)^-1 B_j + D_ij`` of ``sys`` at ``s``, shape ``(n_omega,)``.
+
+    One batched LU solve per frequency for the single input column needed (python-control's
+    ``sys(s)`` evaluates every channel, one slycot call per frequency). ``omega`` in rad/s.
+    """
+    s = 1j * np.atleast_1d(np.asarray(omega, dtype=float))
     i, j = sys.output_labels.index(out), sys.input_labels.index(inp)
-    return np.asarray(sys(s, squeeze=False), dtype=complex)[i, j, :]
+    A, b = np.asarray(sys.A, dtype=float), np.asarray(sys.B, dtype=float)[:, j]
+    n = A.shape[0]
+    if n == 0:
+        return np.full(s.shape, complex(sys.D[i, j]))
+    M = s[:, None, None] * np.eye(n)[None, :, :] - A[None, :, :]
+    x = np.linalg.solve(M, np.broadcast_to(b, (s.size, n))[..., None])[..., 0]
+    return x @ np.asarray(sys.C, dtype=float)[i] + complex(sys.D[i, j])
 
 
 def map_response(
@@ -457,17 +468,19 @@ def map_response(
     """
     if name not in MAPS:
         raise ValueError(f"unknown map {name!r}; choose one of {', '.join(MAPS)}")
-    s = 1j * np.atleast_1d(np.asarray(omega, dtype=float))
+    w = np.atleast_1d(np.asarray(omega, dtype=float))
+    s = 1j * w
     if name == "H_qly":
         sys = transparency_loop(spec, design, nominal=load is None)
-        return s * _channel(sys, "y", "q_l_dot", s) + s * s * _channel(sys, "y", "q_l_ddot", s)
+        velocity, acceleration = (channel_response(sys, "y", i, w) for i in ("q_l_dot", "q_l_ddot"))
+        return s * velocity + s * s * acceleration
     if name == "L":
-        return _channel(loop_gain_system(spec, design, load), "u_return", "tau_m", s)
+        return channel_response(loop_gain_system(spec, design, load), "u_return", "tau_m", w)
     sys = closed_loop(spec, design, load)
     if name == "H_ny":
-        return _channel(sys, "y", "n", s) + s * _channel(sys, "y", "n_dot", s)
+        return channel_response(sys, "y", "n", w) + s * channel_response(sys, "y", "n_dot", w)
     out, inp = {"H_ry": ("y", "r"), "H_dy": ("y", "d"), "H_ru": ("u", "r")}[name]
-    return _channel(sys, out, inp, s)
+    return channel_response(sys, out, inp, w)
 
 
 def closed_loop_poles(spec: LoopSpec, design: Design, load: Load | None = None) -> np.ndarray:

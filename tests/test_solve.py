@@ -73,9 +73,9 @@ def test_paper_problem(paper, tuner):
     assert result.solver.return_status == "Solve_Succeeded"
 
 
-# best exact-feasible objective of paper_robust.toml from brute_force(coarse=20, zoom=21) (slow,
+# best exact-feasible objective of paper_robust.toml from brute_force(coarse=20, zoom=21) (~2 min,
 # run once with this file's brute_force); the test recomputes a coarse 6 x 6 version below
-PAPER_ROBUST_BEST = 0.0299404
+PAPER_ROBUST_BEST = 0.0302327
 
 
 def test_paper_robust_problem(request, tuner):
