@@ -9,7 +9,8 @@ metric                        python-control route
 phase / delay / gain margin   ``stability_margins(L, returnall=True)`` (all
                               crossovers as polynomial roots); DM = min lag / w
 bandwidth, DC gain            first gain crossover of ``sqrt(2) H_ry / H_ry(0)`` by
-                              ``stability_margins``; ``H_ry(0) = Re H_ry(j 1e-4)``
+                              ``stability_margins``; ``H_ry(0)`` by Richardson
+                              extrapolation of ``Re H_ry(j eps)``, eps = 1e-5
                               (``dcgain`` needs a nonsingular ``A``, which the
                               free load's origin mode denies)
 transparency crossover        dense log grid (20 points per 1 %) of the
@@ -52,7 +53,7 @@ TOLERANCES: dict[str, tuple[float, float]] = {
     "phase_margin_deg": (1e-6, 1e-6),
     "delay_margin_s": (1e-6, 1e-12),
     "gain_margin_db": (1e-6, 1e-6),
-    "dc_gain": (1e-7, 1e-12),
+    "dc_gain": (1e-9, 1e-11),
     "bandwidth": (1e-6, 0.0),
     "w0db": (1e-5, 0.0),
     # scipy's Hamiltonian bisection stops at a relative tolerance of 1e-6 (~1e-5 dB)
@@ -63,8 +64,9 @@ TOLERANCES: dict[str, tuple[float, float]] = {
 
 RANGE = (1e-3, 1e7)
 DENSE = np.geomspace(*RANGE, 20001)
-#: frequency [rad/s] of the DC estimate: Re H(j eps) = H(0) + O(eps^2) for a real-rational H
-EPS_DC = 1e-4
+#: frequency [rad/s] of the DC estimate: Re H(j eps) = H(0) + O(eps^2) for a real-rational H,
+#: and Richardson's (4 Re H(j eps) - Re H(2 j eps)) / 3 = H(0) + O(eps^4)
+EPS_DC = 1e-5
 
 
 @dataclass(frozen=True)
@@ -170,10 +172,12 @@ def _scenario(spec: LoopSpec, design: Design, load: Load, m: ScenarioMetrics) ->
             _compare("gain_margin_db", I_l, m.gain_margin_db, gm)]
     # dcgain/bandwidth of python-control need a nonsingular A, which the free load's origin mode
     # denies whenever minreal keeps it (it does when d_gl > 0); use the limit and margins instead
-    ry = closed_loop(spec, design, load)[0, 0]
-    dc = float(np.real(ry(1j * EPS_DC)))
+    cl = closed_loop(spec, design, load)
+    re = channel_response(cl, "y", "r", np.array([EPS_DC, 2.0 * EPS_DC])).real
+    dc = float((4.0 * re[0] - re[1]) / 3.0)  # Richardson: the O(eps^2) term cancels
     out.append(_compare("dc_gain", I_l, m.dc_gain, dc))
-    out.append(_compare("bandwidth", I_l, m.bandwidth, _first_crossing_of(ry, abs(dc) / math.sqrt(2.0))))
+    bw = _first_crossing_of(cl[0, 0], abs(dc) / math.sqrt(2.0)) if abs(dc) > 1e-9 else math.nan
+    out.append(_compare("bandwidth", I_l, m.bandwidth, bw))
     qly = np.abs(map_response(spec, "H_qly", design, DENSE, load))
     out.append(_compare("w0db", I_l, m.w0db, _first_dense_crossing(qly, 1.0)))
     effort = 20.0 * math.log10(_hinf(closed_loop(spec, design, None), "u", "r"))
@@ -183,7 +187,7 @@ def _scenario(spec: LoopSpec, design: Design, load: Load, m: ScenarioMetrics) ->
     rest = poles[np.abs(poles) > 1e-9 * scale]
     n_origin = poles.size - rest.size
     abscissa = float(np.max(rest.real))
-    stable = abscissa < 0.0 and n_origin == (1 if load.d_l == 0.0 else 0)
+    stable = abscissa < 0.0 and n_origin == (1 if load.d_l == 0.0 and spec.filt.active else 0)
     out.append(_compare("spectral_abscissa", I_l, m.stability.spectral_abscissa, abscissa))
     out.append(_compare("stable", I_l, float(m.stable), float(stable)))
     return out

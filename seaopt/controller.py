@@ -24,12 +24,13 @@ __all__ = [
     "Design",
     "QFilter",
     "BUTTERWORTH2",
+    "NO_DOB",
     "relative_degree",
     "check_proper",
     "feedforward_gain",
 ]
 
-FilterKind = Literal["butterworth", "binomial"]
+FilterKind = Literal["butterworth", "binomial", "none"]
 
 #: largest DOB cut-off accepted [rad/s]: the top of the exact metrics' frequency range
 WC_MAX = 1e7
@@ -72,10 +73,11 @@ class QFilter:
 
     Parameters
     ----------
-    kind : {"butterworth", "binomial"}
-        Butterworth ``1 / B_m(s / omega_c)`` or binomial ``(omega_c / (s + omega_c))^m``.
+    kind : {"butterworth", "binomial", "none"}
+        Butterworth ``1 / B_m(s / omega_c)``, binomial ``(omega_c / (s + omega_c))^m``,
+        or ``"none"``: ``Q = 0``, the DOB switched off (PD only; requires ``order = 0``).
     order : int
-        Filter order ``m`` >= 1 (its relative degree).
+        Filter order ``m`` in [1, 8] (its relative degree); 0 for ``"none"``.
 
     Examples
     --------
@@ -87,10 +89,16 @@ class QFilter:
     order: int = 2
 
     def __post_init__(self) -> None:
-        if self.kind not in ("butterworth", "binomial"):
+        if self.kind not in ("butterworth", "binomial", "none"):
             raise ValidationError(
-                f"`controller.filter` must be 'butterworth' or 'binomial', got {self.kind!r}"
+                f"`controller.filter` must be 'butterworth', 'binomial' or 'none', got {self.kind!r}"
             )
+        if self.kind == "none":
+            if self.order != 0:
+                raise ValidationError(
+                    f"`controller.filter_order` must be 0 with filter 'none', got {self.order!r}"
+                )
+            return
         if isinstance(self.order, bool) or not isinstance(self.order, int) or not 1 <= self.order <= 8:
             raise ValidationError(
                 f"`controller.filter_order` must be an integer in [1, 8], got {self.order!r}"
@@ -99,6 +107,8 @@ class QFilter:
     def normalised(self) -> list[float]:
         """Denominator of ``Q`` at ``omega_c = 1``, highest power first, constant exactly 1."""
         m = self.order
+        if self.kind == "none":
+            return [1.0]
         if self.kind == "binomial":
             c = [float(math.comb(m, k)) for k in range(m + 1)]
         else:
@@ -119,15 +129,25 @@ class QFilter:
 
     def num(self, wc: Any) -> Coeffs:
         """Numerator of ``Q``: the denominator's constant term, so ``Q(0) = 1`` exactly."""
-        return [self.den(wc)[-1]]
+        return [0.0] if self.kind == "none" else [self.den(wc)[-1]]
 
     def complement_num(self, wc: Any) -> Coeffs:
         """Numerator of ``1 - Q`` over the same denominator; its constant term is exactly 0."""
+        if self.kind == "none":
+            return [1.0]
         d = self.den(wc)
         return d[:-1] + [0.0]
 
+    @property
+    def active(self) -> bool:
+        """Whether there is a DOB at all (``kind != "none"``)."""
+        return self.kind != "none"
+
 
 BUTTERWORTH2 = QFilter(kind="butterworth", order=2)
+
+#: The DOB switched off: PD + feedforward only (the report's "PD" comparison).
+NO_DOB = QFilter(kind="none", order=0)
 
 
 def relative_degree(num: Any, den: Any) -> int:
@@ -144,7 +164,7 @@ def check_proper(filt: QFilter, act: Actuator) -> None:
         If ``filt.order`` is below the relative degree of ``P_n``.
     """
     r = relative_degree(act.torque_num, act.den)
-    if filt.order < r:
+    if filt.active and filt.order < r:
         raise ValidationError(
             f"`controller.filter_order` must be >= {r} (the relative degree of P_n) so that Q P_n^-1 is "
             f"proper, got {filt.order}"

@@ -141,7 +141,8 @@ def stability(spec: LoopSpec, design: Design, load: Load | None) -> Stability:
     chi = characteristic_polynomial(spec, design, load)
     at_origin = int(np.flatnonzero(chi[::-1])[0])  # exact zeros: see responses.dc_value
     rest = np.roots(chi[: len(chi) - at_origin])
-    free_load = load is not None and load.d_l == 0.0
+    # the origin mode is the DOB integrator cancelling the free load's zero: no DOB, no mode
+    free_load = load is not None and load.d_l == 0.0 and spec.filt.active
     explained = at_origin == (1 if free_load else 0)
     abscissa = float(np.max(rest.real)) if rest.size else -math.inf
     poles = tuple(complex(p) for p in np.concatenate([rest, np.zeros(at_origin)]))

@@ -322,6 +322,9 @@ def characteristic_polynomial(spec: LoopSpec, design: Design, load: Load | None)
     Nn, Dn = list(nom.torque_num), list(nom.den)
     Nq, Dq, Sq = filt.num(design.wc), filt.den(design.wc), filt.complement_num(design.wc)
     c = [design.Kd, design.Kp]
+    if not filt.active:  # PD only: no DOB states, chi = D_p + N_p c
+        arr = np.asarray(polyadd(Dp, polymul(Np, c)), dtype=float)
+        return arr[np.flatnonzero(arr)[0]:]
     chi = polyadd(polymul(Sq, Dp, Nn), polymul(Np, polyadd(polymul(Nq, Dn), polymul(c, Dq, Nn))))
     arr = np.asarray(chi, dtype=float)
     nz = np.flatnonzero(arr)

@@ -265,6 +265,9 @@ def dob_block(spec: LoopSpec, wc: float) -> ct.StateSpace:
     Common denominator ``den(Q) num(P_n)``, so the order is the filter order plus
     ``deg num(P_n)``. Inputs ``y_m, u`` [N m], output ``dhat`` [N m]; ``wc`` in rad/s.
     """
+    if not spec.filt.active:  # PD only: dhat = 0
+        return ct.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), np.zeros((1, 2)),
+                     inputs=["y_m", "u"], outputs=["dhat"], name="dob")
     nq, dq = spec.filt.num(wc), spec.filt.den(wc)
     nn, dn = spec.nominal.torque_num, spec.nominal.den
     return realise(

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from seaopt.controller import BUTTERWORTH2, QFilter
+from seaopt.controller import BUTTERWORTH2, NO_DOB, QFilter
 from seaopt.model import TABLE1, lumped_actuator, three_body_actuator
 from seaopt.responses import LoopSpec
 
@@ -25,6 +25,7 @@ SPECS = {
     "d_gl>0": lumped_spec(dataclasses.replace(TABLE1, d_gl=5.0)),
     "binomial3": lumped_spec(filt=QFilter(kind="binomial", order=3)),
     "three_body": LoopSpec(three_body_actuator(TABLE1, I_g=0.0789), lumped_actuator(TABLE1), BUTTERWORTH2),
+    "pd_only": lumped_spec(filt=NO_DOB),
 }
 
 

@@ -207,3 +207,14 @@ def test_design_is_keyword_only_and_frozen():
 def test_feedforward_gain_is_one(act):
     # formulation.md section 2: lambda = 1 / P_n(0) = 1
     assert feedforward_gain(act) == 1.0
+
+
+def test_no_dob_filter():
+    from seaopt.controller import NO_DOB
+
+    # PD only: Q = 0, 1 - Q = 1, always proper, and an order other than 0 is refused
+    assert NO_DOB.num(100.0) == [0.0] and NO_DOB.complement_num(100.0) == [1.0] and NO_DOB.den(1.0) == [1.0]
+    assert not NO_DOB.active
+    check_proper(NO_DOB, lumped_actuator(TABLE1))
+    with pytest.raises(ValidationError, match=r"`controller\.filter_order` must be 0"):
+        QFilter(kind="none", order=2)

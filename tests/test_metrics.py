@@ -165,3 +165,13 @@ def test_transparency_crossover_independent_of_load():
 
 def test_table1_defaults_used():
     assert TABLE1.k_b == k_b and TABLE1.I_m == I_m
+
+
+def test_pd_only_has_no_origin_mode_and_no_dc_tracking():
+    # without the DOB nothing cancels the free load's zero: no pole at s = 0, H_ry(0) = 0
+    spec = SPECS["pd_only"]
+    st = stability(spec, PREVIOUS_DESIGN, Load(I_l=0.04))
+    assert st.stable and not st.origin_mode and all(p != 0 for p in st.poles)
+    assert len(st.poles) == 4  # the loaded plant's order: the PD law adds no state
+    m = scenario_metrics(spec, PREVIOUS_DESIGN, Load(I_l=0.04))
+    assert m.dc_gain == 0.0 and math.isnan(m.bandwidth)

@@ -137,8 +137,9 @@ def test_characteristic_polynomial_is_return_difference_numerator(spec, load):
         Dp = spec.nominal.den
     else:
         Dp = loaded_plant(spec.actuator, load.I_l, load.d_l)[1]
-    scale = (np.polyval(spec.filt.den(design.wc), s) * np.polyval(Dp, s)
-             * np.polyval(spec.nominal.torque_num, s))
+    scale = np.polyval(spec.filt.den(design.wc), s) * np.polyval(Dp, s)
+    if spec.filt.active:  # the DOB's Q P_n^-1 brings num(P_n) into the denominator
+        scale = scale * np.polyval(spec.nominal.torque_num, s)
     chi = np.polyval(characteristic_polynomial(spec, design, load), s)
     assert _rel(chi, D * scale) < 1e-9
 
