@@ -146,9 +146,7 @@ def _imported_names(tree: ast.AST) -> list[str]:
 
 def test_plots_is_a_leaf():
     """matplotlib stays optional: no module imports plots at import time (the CLI does, lazily)."""
-    for path in (ROOT / "seaopt").glob("*.py"):
-        if path.name == "plots.py":
-            continue
+    for path in (ROOT / "seaopt").glob("*.py"):  # the package's modules outside seaopt/plots/
         tree = ast.parse(path.read_text(encoding="utf-8"))
         top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
         names = _imported_names(tree if path.name == "__init__.py" else ast.Module(body=top, type_ignores=[]))

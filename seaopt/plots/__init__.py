@@ -1,0 +1,21 @@
+"""Figures of a tuning problem and its designs (the report's Figs. 7-11 and 16-18).
+
+Every function returns a :class:`matplotlib.figure.Figure` built with the
+object-oriented API (no pyplot state), so it works headless, in a notebook
+(a ``Figure`` displays itself) and in scripts (:func:`save`). matplotlib is an
+optional dependency (``pip install seaopt[plot]``): it is imported when a
+function is called, and its absence raises :class:`~seaopt.errors.SeaoptError`.
+Nothing in seaopt imports this module.
+
+Conventions: frequencies in rad/s on log axes, magnitudes in dB, phases in deg;
+one colour per load inertia (viridis, dark = light load, with a log colour bar
+of ``I_l`` in kg m^2), one line style per design.
+"""
+
+from ._common import save as save
+from .frequency import bode_family as bode_family
+from .frequency import nyquist as nyquist
+from .landscape import objective_landscape as objective_landscape
+from .landscape import requirement_label as requirement_label
+
+__all__ = ["objective_landscape", "bode_family", "nyquist", "save", "requirement_label"]
