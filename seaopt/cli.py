@@ -1,10 +1,11 @@
-"""Command-line interface: ``seaopt tune`` and ``seaopt evaluate``."""
+"""Command-line interface: ``seaopt tune``, ``seaopt evaluate`` and ``seaopt report``."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -37,7 +38,25 @@ def _parser() -> argparse.ArgumentParser:
     tu.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     tu.add_argument("--plot", metavar="DIR", default=None,
                     help="save the objective landscape (report Fig. 7) as DIR/landscape.png")
+    rp = sub.add_parser("report", help="regenerate the source report's comparisons, tables and figures")
+    rp.add_argument("problem", help="problem file (TOML), e.g. problems/paper.toml")
+    rp.add_argument("--out", required=True, metavar="DIR",
+                    help="output directory (report.md, results.json, PNGs)")
     return parser
+
+
+def _report(args: argparse.Namespace) -> int:
+    problem = load_problem(args.problem)
+    check_writable(args.out)
+    from .report import write_report
+
+    def progress(message: str) -> None:
+        print(f"[{time.perf_counter() - start:5.1f} s] {message}", file=sys.stderr, flush=True)
+
+    start = time.perf_counter()
+    path = write_report(problem, args.out, progress)
+    progress(f"wrote {path}")
+    return 0
 
 
 def _tune(args: argparse.Namespace) -> int:
@@ -95,7 +114,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (2 for bad input, with a one-line message)."""
     args = _parser().parse_args(argv)
     try:
-        return _tune(args) if args.command == "tune" else _evaluate(args)
+        command = {"tune": _tune, "evaluate": _evaluate, "report": _report}[args.command]
+        return command(args)
     except SeaoptError as err:
         print(f"seaopt: error: {err}", file=sys.stderr)
         return 2

@@ -13,9 +13,10 @@ of ``I_l`` in kg m^2), one line style per design.
 """
 
 from ._common import save as save
+from .damping import damping_rule as damping_rule
 from .frequency import bode_family as bode_family
 from .frequency import nyquist as nyquist
 from .landscape import objective_landscape as objective_landscape
 from .landscape import requirement_label as requirement_label
 
-__all__ = ["objective_landscape", "bode_family", "nyquist", "save", "requirement_label"]
+__all__ = ["objective_landscape", "bode_family", "nyquist", "damping_rule", "save", "requirement_label"]
