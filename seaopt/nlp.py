@@ -127,6 +127,15 @@ class TuningNLP:
         In mode ``"free"``: ``zeta >= zeta_min`` or ``zeta = zeta_min``.
     ipopt_options : dict, optional
         Extra IPOPT options (e.g. ``{"hessian_approximation": "limited-memory"}``).
+    plugin : str
+        CasADi NLP solver plugin (``"ipopt"``; ``"sqpmethod"`` for benchmarks).
+    plugin_options : dict, optional
+        Options of a plugin other than IPOPT.
+
+    Attributes
+    ----------
+    functions : dict of str to casadi.Function
+        ``f(x, p)``, ``g(x, p)``, ``grad_f(x, p)`` and ``jac_g(x, p)`` for other solvers.
     """
 
     def __init__(
@@ -136,6 +145,8 @@ class TuningNLP:
         fit: DampingFit | None = None,
         damping: str = "at_least",
         ipopt_options: dict[str, Any] | None = None,
+        plugin: str = "ipopt",
+        plugin_options: dict[str, Any] | None = None,
     ) -> None:
         if mode == "rule" and fit is None:
             raise ValueError("mode 'rule' needs the damping fit")
@@ -143,6 +154,8 @@ class TuningNLP:
         self.spec: LoopSpec = problem.spec()
         self.fit = fit
         self.plant = problem.plant
+        self.plugin = plugin
+        self._plugin_options = dict(plugin_options or {})
         t0 = time.perf_counter()
         self._build(ipopt_options or {})
         self.build_s = time.perf_counter() - t0
@@ -238,15 +251,24 @@ class TuningNLP:
         self._n_s = n_s
         self._levels = names
         nlp = {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}
-        opts = {
-            "ipopt.print_level": 0,
-            "print_time": False,
-            "ipopt.sb": "yes",
-            "ipopt.tol": 1e-10,
-            "ipopt.max_iter": 500,
-            **{k if k.startswith("ipopt.") else f"ipopt.{k}": v for k, v in ipopt_options.items()},
+        self.functions = {
+            "f": ca.Function("f", [x, p], [f]),
+            "g": ca.Function("g", [x, p], [nlp["g"]]),
+            "grad_f": ca.Function("grad_f", [x, p], [ca.gradient(f, x)]),
+            "jac_g": ca.Function("jac_g", [x, p], [ca.jacobian(nlp["g"], x)]),
         }
-        self.solver = ca.nlpsol("seaopt", "ipopt", nlp, opts)
+        if self.plugin == "ipopt":
+            opts: dict[str, Any] = {
+                "ipopt.print_level": 0,
+                "print_time": False,
+                "ipopt.sb": "yes",
+                "ipopt.tol": 1e-10,
+                "ipopt.max_iter": 500,
+                **{k if k.startswith("ipopt.") else f"ipopt.{k}": v for k, v in ipopt_options.items()},
+            }
+        else:  # e.g. CasADi's sqpmethod with a QP solver shipped in the wheel
+            opts = {"print_time": False, **self._plugin_options}
+        self.solver = ca.nlpsol("seaopt", self.plugin, nlp, opts)
         self._lbg = np.concatenate(lbg)
         self._ubg = np.concatenate(ubg)
         self._kd = ca.Function("Kd", [x], [Kd])
@@ -319,7 +341,7 @@ class TuningNLP:
             Kd=float(self._kd(x)),
             wc=float(math.exp(x[1])),
             objective=float(sol["f"]),
-            return_status=str(stats.get("return_status", "unknown")),
+            return_status=str(stats.get("return_status", "unknown")),  # sqpmethod reports this too
             success=bool(stats.get("success", False)),
             iterations=int(stats.get("iter_count", -1)),
             solve_s=elapsed,
