@@ -8,6 +8,8 @@ from .errors import SeaoptError as SeaoptError
 from .errors import ValidationError as ValidationError
 from .evaluate import Evaluation as Evaluation
 from .evaluate import evaluate as evaluate
+from .hinf import HinfDOBResult as HinfDOBResult
+from .hinf import hinf_dob_design as hinf_dob_design
 from .model import TABLE1 as TABLE1
 from .model import Load as Load
 from .model import SEAParams as SEAParams
@@ -34,6 +36,8 @@ __all__ = [
     "load_problem",
     "SeaoptError",
     "ValidationError",
+    "HinfDOBResult",
+    "hinf_dob_design",
     "TABLE1",
     "Load",
     "SEAParams",

@@ -67,6 +67,7 @@ class ReportData:
     three_body: dict[str, tuple[ScenarioMetrics, ...]]
     evaluations: dict[str, Evaluation]
     hinf: Any
+    full_order: Any
     timings: dict[str, float]
 
 
@@ -93,6 +94,8 @@ def compute_report(problem: TuningProblem, progress: Progress = lambda _: None) 
     progress("H-infinity DOB baseline (two routes) ...")
     t1 = time.perf_counter()
     hinf = _hinf_baseline(problem)
+    progress(f"  w_c = {hinf.wc:.6g} rad/s, peak {hinf.peak:.5g}; full-order synthesis ...")
+    full = _full_order()
     timings["hinf_s"] = time.perf_counter() - t1
     spec = problem.spec()
     pd_spec = dataclasses.replace(spec, filt=NO_DOB)
@@ -118,13 +121,19 @@ def compute_report(problem: TuningProblem, progress: Progress = lambda _: None) 
                    for c in controllers if c.spec.filt.active}
     timings["metrics_s"] = time.perf_counter() - t2
     return ReportData(problem, tuned, tuned_robust, controllers, metrics, three_body, evaluations, hinf,
-                      timings)
+                      full, timings)
 
 
 def _hinf_baseline(problem: TuningProblem) -> Any:
     from .hinf import hinf_dob_design
 
     return hinf_dob_design(problem.filt)
+
+
+def _full_order() -> Any:
+    from .hinf_synthesis import full_order_synthesis
+
+    return full_order_synthesis()
 
 
 # ----------------------------------------------------------------------------- tables
@@ -199,7 +208,7 @@ def printed_vs_computed(data: ReportData) -> list[list[Any]]:
         ["report optimum: DM [ms]", 1.25, 1e3 * min(m.delay_margin_s for m in rep),
          "below the 1.25 ms it was designed for"],
         ["report optimum: GM", math.inf, min((m.gain_margin_db for m in rep), key=abs),
-         "phase crossovers with |L| > 1 at heavy loads (a lower gain margin)"],
+         "phase crossovers where the magnitude of L exceeds 1 at heavy loads (a lower gain margin)"],
         ["previous design: min PM over loads [deg]", 75.0, min(m.phase_margin_deg for m in prev),
          "report: 'always above 75 degrees'"],
         ["previous design: GM", math.inf, min((m.gain_margin_db for m in prev), key=abs), "agrees"],
@@ -260,7 +269,11 @@ def _json_ready(data: ReportData, figures: list[tuple[str, str]]) -> dict[str, A
                         for c in data.controllers},
         "metrics": {k: scen(v) for k, v in data.metrics.items()},
         "three_body": {"I_g": CENTAURO_I_G, "metrics": {k: scen(v) for k, v in data.three_body.items()}},
-        "hinf_baseline": {"wc": h.wc, "peak": h.peak},
+        "hinf_baseline": {"wc": h.wc, "peak": h.peak, "wc_control_route": h.control_wc,
+                          "peak_control_route": h.control_peak, "refinements": h.refinements},
+        "full_order_synthesis": {"gamma": data.full_order.gamma,
+                                 "controller_order": data.full_order.controller_order,
+                                 "q_order": data.full_order.q_order, "q_dc": data.full_order.q_dc_gain},
         "printed_vs_computed": [
             {"quantity": r[0], "report": _jnum(r[1]), "seaopt": _jnum(r[2]), "difference": _jnum(r[3]),
              "reason": r[4]} for r in printed_vs_computed(data)],
@@ -275,8 +288,13 @@ def _jnum(x: float) -> float | str | None:
     return ("inf" if x > 0 else "-inf") if math.isinf(x) else float(x)
 
 
-def write_report(problem: TuningProblem, out: str | Path, progress: Progress = lambda _: None) -> Path:
-    """Compute the report and write ``out/report.md``, ``out/results.json`` and the PNGs.
+def write_report(
+    problem: TuningProblem,
+    out: str | Path,
+    progress: Progress = lambda _: None,
+    data: ReportData | None = None,
+) -> Path:
+    """Compute the report (unless ``data`` is given) and write ``report.md``, ``results.json``, PNGs.
 
     Returns
     -------
@@ -285,7 +303,8 @@ def write_report(problem: TuningProblem, out: str | Path, progress: Progress = l
     """
     t0 = time.perf_counter()
     out = Path(out)
-    data = compute_report(problem, progress)
+    if data is None:
+        data = compute_report(problem, progress)
     figures = _figures(data, out, progress)
     progress("writing report.md and results.json ...")
     (out / "results.json").write_text(json.dumps(_json_ready(data, figures), indent=2, allow_nan=False))
@@ -314,8 +333,14 @@ def _markdown(data: ReportData, figures: list[tuple[str, str]], elapsed: float) 
         f"seaopt robust (7 loads): **{tr.status}**; IPOPT {tr.solver.return_status} in "
         f"{tr.solver.iterations} iterations.",
         "",
-        f"H-infinity DOB baseline: w_c = {data.hinf.wc:.5g} rad/s, peak {data.hinf.peak:.4g} "
-        "(report: 105.4 rad/s).",
+        f"H-infinity DOB baseline (formulation.md section 6): w_c = {data.hinf.wc:.6g} rad/s, peak "
+        f"{data.hinf.peak:.5g} by CasADi/IPOPT minimax ({data.hinf.refinements} grid refinements); "
+        f"python-control's norm + Brent: w_c = {data.hinf.control_wc:.6g} rad/s, peak "
+        f"{data.hinf.control_peak:.5g} (report: 105.4 rad/s, about 0.857). The classic full-order "
+        f"synthesis of the same weights (mixed sensitivity, column norm) reaches gamma = "
+        f"{data.full_order.gamma:.4g} with a controller of order {data.full_order.controller_order}, "
+        f"but its Q has Q(0) = {data.full_order.q_dc_gain:.3g}: it relaxes the DOB's Q(0) = 1, so it is no "
+        "admissible DOB filter (see seaopt.hinf_synthesis).",
         "",
         "## The report's numbers beside seaopt's",
         "",

@@ -1,0 +1,84 @@
+"""seaopt report: files, figures referenced, tables equal to the evaluator, clean failures."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from seaopt.cli import main
+from seaopt.metrics import scenario_metrics
+from seaopt.problem import load_problem
+from seaopt.report import COMPARISON_LOADS, compute_report, printed_vs_computed, write_report
+
+ROOT = Path(__file__).resolve().parent.parent
+PAPER = ROOT / "problems" / "paper.toml"
+
+
+@pytest.fixture(scope="module")
+def data():
+    return compute_report(load_problem(PAPER))
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory, data):
+    out = tmp_path_factory.mktemp("report")
+    messages: list[str] = []
+    md = write_report(load_problem(PAPER), out, messages.append, data=data)
+    return out, md, messages
+
+
+def test_files_and_figures(written):
+    out, md, messages = written
+    text = md.read_text()
+    data = json.loads((out / "results.json").read_text())
+    pngs = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
+    assert pngs, "report.md embeds no figure"
+    assert sorted(pngs) == sorted(data["figures"])
+    for name in pngs:
+        path = out / name
+        assert path.is_file() and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert {p.name for p in out.glob("*.png")} == set(pngs)  # every PNG written is referenced
+    assert len(messages) >= 3  # progress was shown while writing
+
+
+def test_tables_equal_the_evaluator(written):
+    out, _, _ = written
+    data = json.loads((out / "results.json").read_text())
+    problem = load_problem(PAPER)
+    design = data["tuned"]["design"]
+    from seaopt.controller import Design
+
+    d = Design(**design)
+    for row, load in zip(data["metrics"]["seaopt"], COMPARISON_LOADS, strict=True):
+        m = scenario_metrics(problem.spec(), d, load, problem.objective.weight)
+        assert row["I_l"] == load.I_l
+        assert row["bandwidth"] == pytest.approx(m.bandwidth, rel=1e-12)
+        assert row["phase_margin_deg"] == pytest.approx(m.phase_margin_deg, rel=1e-12)
+        assert row["delay_margin_s"] == pytest.approx(m.delay_margin_s, rel=1e-12)
+
+
+def test_printed_vs_computed_rows(data):
+    rows = {r[0]: r for r in printed_vs_computed(data)}
+    kd = rows["K_d at K_p = 3 (damping rule) [s]"]
+    assert kd[1] == 0.019 and kd[2] == pytest.approx(0.0197, rel=1e-3)
+    wc = rows["previous design w_c (H-inf DOB) [rad/s]"]
+    assert wc[2] == pytest.approx(105.40, rel=1e-3)
+    assert data.tuned.status == "optimal" and data.tuned_robust.status == "optimal"
+    # the report's optimum keeps stability on the three-body plant or not: the table must say which
+    assert set(data.three_body) == {c.label for c in data.controllers}
+
+
+def test_report_fails_cleanly(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[plant]\nk_b = -1\n")
+    assert main(["report", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("seaopt: error:")
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["report", str(PAPER), "--out", str(blocker / "sub")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot write" in err
