@@ -10,6 +10,7 @@ written with ``+`` and ``*`` only, so ``omega_c`` may be a CasADi symbol.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -106,9 +107,14 @@ class QFilter:
 
     def normalised(self) -> list[float]:
         """Denominator of ``Q`` at ``omega_c = 1``, highest power first, constant exactly 1."""
+        return list(self._normalised)
+
+    @functools.cached_property
+    def _normalised(self) -> tuple[float, ...]:
+        # computed once per filter: the evaluators ask for it at every frequency point
         m = self.order
         if self.kind == "none":
-            return [1.0]
+            return (1.0,)
         if self.kind == "binomial":
             c = [float(math.comb(m, k)) for k in range(m + 1)]
         else:
@@ -116,13 +122,13 @@ class QFilter:
             poles = np.exp(1j * np.pi * (2 * k + m - 1) / (2 * m))
             c = list(np.real(np.poly(poles)))
         c[0], c[-1] = 1.0, 1.0
-        return [float(v) for v in c]
+        return tuple(float(v) for v in c)
 
     def den(self, wc: Any) -> Coeffs:
         """Denominator of ``Q`` at cut-off ``wc``: ``sum_k c_k wc^k s^(m-k)``."""
         out: Coeffs = []
         power: Any = 1.0
-        for c in self.normalised():
+        for c in self._normalised:
             out.append(c * power)
             power = power * wc
         return out

@@ -264,6 +264,8 @@ class TuningNLP:
                 "ipopt.sb": "yes",
                 "ipopt.tol": 1e-10,
                 "ipopt.max_iter": 500,
+                # adaptive barrier updates: 8 instead of 22 iterations on the paper problem, same optimum
+                "ipopt.mu_strategy": "adaptive",
                 **{k if k.startswith("ipopt.") else f"ipopt.{k}": v for k, v in ipopt_options.items()},
             }
         else:  # e.g. CasADi's sqpmethod with a QP solver shipped in the wheel
