@@ -151,3 +151,14 @@ def test_plots_is_a_leaf():
         top = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
         names = _imported_names(tree if path.name == "__init__.py" else ast.Module(body=top, type_ignores=[]))
         assert not any(n == "plots" or n.endswith(".plots") for n in names), path.name
+
+
+def test_damping_rule_figure(tmp_path, tuned):
+    from seaopt.model import TABLE1, lumped_actuator
+
+    fit, _ = tuned
+    fig = plots.damping_rule(lumped_actuator(TABLE1), fit, points=41)
+    top, bottom = fig.axes[:2]
+    assert len(top.get_lines()) == 2  # exact and fit
+    assert "fit error" in top.get_title()
+    assert _is_png(plots.save(fig, tmp_path / "damping.png"))
