@@ -66,10 +66,9 @@ def _tune(args: argparse.Namespace) -> int:
     tuner = Tuner(mode=args.mode)
     result = tuner.tune(problem)
     rows = [
-        ("report", evaluate(problem, **REPORT_DESIGN.as_dict(), check=False)),
-        ("previous H-inf", evaluate(problem, **PREVIOUS_DESIGN.as_dict(), check=False)),
-        ("seaopt", result.evaluation),
-    ]
+        (label, evaluate(problem, Kp=d.Kp, Kd=d.Kd, wc=d.wc, check=False))
+        for label, d in (("report", REPORT_DESIGN), ("previous H-inf", PREVIOUS_DESIGN))
+    ] + [("seaopt", result.evaluation)]
     if args.json:
         data = result.to_dict()
         data["comparison"] = {label: {"design": ev.design.as_dict(), "objective": ev.objective,

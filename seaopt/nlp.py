@@ -207,7 +207,8 @@ class TuningNLP:
             return re * re + im * im
 
         def value(fn: ca.Function, omega: Any, I_l: Any) -> tuple[ca.SX, ca.SX]:
-            return fn(omega, Kp, Kd, wc, I_l, d_l)
+            re, im = fn(omega, Kp, Kd, wc, I_l, d_l)
+            return re, im
 
         # objective: omega_b at the design load, omega_0 of H_qly
         wb, w0 = ca.exp(lwb), ca.exp(lw0)

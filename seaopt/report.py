@@ -117,7 +117,7 @@ def compute_report(problem: TuningProblem, progress: Progress = lambda _: None) 
                        for ld in COMPARISON_LOADS)
         for c in controllers
     }
-    evaluations = {c.label: evaluate(problem, **c.design.as_dict(), check=False)
+    evaluations = {c.label: evaluate(problem, Kp=c.design.Kp, Kd=c.design.Kd, wc=c.design.wc, check=False)
                    for c in controllers if c.spec.filt.active}
     timings["metrics_s"] = time.perf_counter() - t2
     return ReportData(problem, tuned, tuned_robust, controllers, metrics, three_body, evaluations, hinf,

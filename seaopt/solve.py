@@ -152,7 +152,7 @@ class TuneResult:
 
 def _backed_off(req: Requirements) -> Requirements:
     """Levels tightened by :data:`BACKOFF` (relative) in the direction of feasibility."""
-    changes: dict[str, float] = {}
+    changes: dict[str, Any] = {}
     for name, level in req.active().items():
         maximum = name.endswith("_max_db")
         step = BACKOFF * max(abs(level), 1e-9)
@@ -274,7 +274,8 @@ class Tuner:
             work = dataclasses.replace(work, grid=Grid(omega_min=g.omega_min, omega_max=g.omega_max,
                                                        points=2 * g.points))
         if check:
-            ev = evaluate(problem, **ev.design.as_dict(), check=True)
+            d = ev.design
+            ev = evaluate(problem, Kp=d.Kp, Kd=d.Kd, wc=d.wc, check=True)
         info = SolverInfo(
             name=f"ipopt ({self.mode})",
             return_status=raw.return_status,
