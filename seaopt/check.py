@@ -19,7 +19,13 @@ nominal effort, peaks         ``norm(sys, "inf", method="scipy")`` and the
                               maximum over the same dense grid (formulation.md
                               section 7: slycot's linfnorm is not trusted)
 stability                     eigenvalues of the interconnection's A matrix
+                              (with a loop delay: of the loop with an order-8
+                              Pade block; only the verdict is compared)
 ============================  =================================================
+
+With a loop delay the block diagram carries a Pade approximation of it
+(:data:`seaopt.systems.PADE_ORDER`) while seaopt's own metrics use the exact
+factor; the Pade error stays below 1e-7 (relative) up to ``omega T = 5``.
 
 A metric agrees when ``|seaopt - control| <= rtol * max(|seaopt|, |control|) +
 atol``; the tolerances below are what the independent routes can resolve.
@@ -176,7 +182,13 @@ def _scenario(spec: LoopSpec, design: Design, load: Load, m: ScenarioMetrics) ->
     re = channel_response(cl, "y", "r", np.array([EPS_DC, 2.0 * EPS_DC])).real
     dc = float((4.0 * re[0] - re[1]) / 3.0)  # Richardson: the O(eps^2) term cancels
     out.append(_compare("dc_gain", I_l, m.dc_gain, dc))
-    bw = _first_crossing_of(cl[0, 0], abs(dc) / math.sqrt(2.0)) if abs(dc) > 1e-9 else math.nan
+    level = abs(dc) / math.sqrt(2.0)
+    if abs(dc) <= 1e-9:
+        bw = math.nan
+    elif spec.delay > 0.0:  # the polynomial margin route is ill-conditioned with the Pade block
+        bw = _first_dense_crossing(np.abs(channel_response(cl, "y", "r", DENSE)), level)
+    else:
+        bw = _first_crossing_of(cl[0, 0], level)
     out.append(_compare("bandwidth", I_l, m.bandwidth, bw))
     qly = np.abs(map_response(spec, "H_qly", design, DENSE, load))
     out.append(_compare("w0db", I_l, m.w0db, _first_dense_crossing(qly, 1.0)))
@@ -188,7 +200,8 @@ def _scenario(spec: LoopSpec, design: Design, load: Load, m: ScenarioMetrics) ->
     n_origin = poles.size - rest.size
     abscissa = float(np.max(rest.real))
     stable = abscissa < 0.0 and n_origin == (1 if load.d_l == 0.0 and spec.filt.active else 0)
-    out.append(_compare("spectral_abscissa", I_l, m.stability.spectral_abscissa, abscissa))
+    if spec.delay == 0.0:  # with a delay seaopt reports the delay-free poles; Pade adds its own
+        out.append(_compare("spectral_abscissa", I_l, m.stability.spectral_abscissa, abscissa))
     out.append(_compare("stable", I_l, float(m.stable), float(stable)))
     return out
 

@@ -14,6 +14,7 @@ polynomial roots, and flags any disagreement.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -137,7 +138,13 @@ class Stability:
 
 
 def stability(spec: LoopSpec, design: Design, load: Load | None) -> Stability:
-    """Stability from the characteristic polynomial (plant with ``s`` cancelled)."""
+    """Stability from the characteristic polynomial (plant with ``s`` cancelled).
+
+    With a loop delay ``T > 0`` the loop is stable exactly when the delay-free loop
+    is stable and its delay margin exceeds ``T``: as the delay grows from 0, closed-loop
+    poles reach the imaginary axis first at a gain crossover, at ``T = DM`` (``L`` is
+    strictly proper, so no neutral roots). The poles reported are the delay-free ones.
+    """
     chi = characteristic_polynomial(spec, design, load)
     at_origin = int(np.flatnonzero(chi[::-1])[0])  # exact zeros: see responses.dc_value
     rest = np.roots(chi[: len(chi) - at_origin])
@@ -146,8 +153,13 @@ def stability(spec: LoopSpec, design: Design, load: Load | None) -> Stability:
     explained = at_origin == (1 if free_load else 0)
     abscissa = float(np.max(rest.real)) if rest.size else -math.inf
     poles = tuple(complex(p) for p in np.concatenate([rest, np.zeros(at_origin)]))
+    stable = bool(explained and abscissa < 0.0)
+    if stable and spec.delay > 0.0:
+        free = dataclasses.replace(spec, delay=0.0)
+        cross, _ = margins(_response(free, "L", design, load), MetricGrid().omega())
+        stable = min((c.dm_s for c in cross), default=math.inf) > spec.delay
     return Stability(
-        stable=bool(explained and abscissa < 0.0),
+        stable=stable,
         origin_mode=at_origin == 1 and free_load,
         poles=poles,
         spectral_abscissa=abscissa,

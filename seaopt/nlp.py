@@ -65,6 +65,8 @@ Mode = Literal["rule", "free"]
 BAND_BELOW = np.geomspace(1e-3, 0.99, 40)
 BAND_ABOVE = np.geomspace(1.01, 100.0, 40)
 BAND_REQUIREMENT = np.geomspace(1e-3, 1.0, 40)
+#: parametric samples of the nominal effort bound, placed around an exact peak on refinement
+N_REFINE = 9
 
 
 @dataclass(frozen=True)
@@ -78,6 +80,7 @@ class NLPStructure:
     effort_map: str
     grid: tuple[float, float, int]
     damping: Literal["at_least", "equal"]
+    delay: float = 0.0  # baked into the sampled maps as the exact factor e^{-j omega T}
 
     @staticmethod
     def of(problem: TuningProblem, mode: Mode, damping: str = "at_least") -> NLPStructure:
@@ -91,6 +94,7 @@ class NLPStructure:
             effort_map=problem.requirements.effort_map,
             grid=(g.omega_min, g.omega_max, g.points),
             damping=damping,  # type: ignore[arg-type]
+            delay=problem.loop_delay_s,
         )
 
 
@@ -241,13 +245,16 @@ class TuningNLP:
             if "effort_max_db" in level and st.effort_map == "loaded":
                 add(mag2(maps["H_ru"], grid, I_l) / 10.0 ** (level["effort_max_db"] / 10.0) - 1.0,
                     -math.inf, 0.0)
+        P_refine = ca.SX.sym("omega_refine", N_REFINE)
         if "effort_max_db" in level and st.effort_map == "nominal":
             bound = 10.0 ** (level["effort_max_db"] / 10.0)
             add(mag2(nominal_ru, grid, 1.0) / bound - 1.0, -math.inf, 0.0)
+            # samples the tuner places around the exact peak when the check finds it between grid points
+            add(mag2(nominal_ru, P_refine, 1.0) / bound - 1.0, -math.inf, 0.0)
             add((self.spec.lam + Kp) ** 2 / bound - 1.0, -math.inf, 0.0)  # |H_ru^n(j inf)|
 
         x = ca.vertcat(Kp, lwc, lwg, lwb, lw0, *extra)
-        p = ca.vertcat(P_loads, P_design, P_weight, P_levels)
+        p = ca.vertcat(P_loads, P_design, P_weight, P_levels, P_refine)
         self._n_x = x.numel()
         self._n_s = n_s
         self._levels = names
@@ -265,8 +272,10 @@ class TuningNLP:
                 "ipopt.sb": "yes",
                 "ipopt.tol": 1e-10,
                 "ipopt.max_iter": 500,
-                # adaptive barrier updates: 8 instead of 22 iterations on the paper problem, same optimum
-                "ipopt.mu_strategy": "adaptive",
+                # adaptive barrier updates: 8 instead of 22 iterations on the paper problem and the
+                # same optima on the whole catalogue; in mode "free" it stopped at a worse KKT point
+                # of the paper problem (objective 0.03032 vs 0.02999), so that mode stays monotone
+                "ipopt.mu_strategy": "adaptive" if st.mode == "rule" else "monotone",
                 **{k if k.startswith("ipopt.") else f"ipopt.{k}": v for k, v in ipopt_options.items()},
             }
         else:  # e.g. CasADi's sqpmethod with a QP solver shipped in the wheel
@@ -286,16 +295,23 @@ class TuningNLP:
                 for k in range(1, 4)]
 
     # ------------------------------------------------------------------ solving
-    def parameters(self, problem: TuningProblem) -> np.ndarray:
-        """Parameter vector of ``problem`` (its loads, levels and weight) for this structure."""
+    def parameters(self, problem: TuningProblem, refine: np.ndarray | None = None) -> np.ndarray:
+        """Parameter vector of ``problem`` (its loads, levels and weight) for this structure.
+
+        ``refine``: :data:`N_REFINE` extra frequencies [rad/s] of the nominal-effort bound
+        (default: spread over the grid, i.e. no refinement).
+        """
         if NLPStructure.of(problem, self.structure.mode, self.structure.damping) != self.structure:
             raise ValueError("problem has a different structure; build a new TuningNLP for it")
         active = problem.requirements.active()
         levels = [active[n] for n in self._levels]
+        if refine is None:
+            refine = np.geomspace(self.structure.grid[0], self.structure.grid[1], N_REFINE)
         return np.concatenate([
             [ld.I_l for ld in problem.loads],
             [problem.objective.design_load.I_l, problem.objective.weight],
             levels,
+            np.asarray(refine, dtype=float),
         ])
 
     def bounds(self, problem: TuningProblem) -> tuple[np.ndarray, np.ndarray]:
@@ -322,12 +338,13 @@ class TuningNLP:
             x += [Kd, *cubic]
         return np.asarray(x, dtype=float)
 
-    def solve(self, x0: np.ndarray, problem: TuningProblem) -> RawSolve:
+    def solve(self, x0: np.ndarray, problem: TuningProblem, refine: np.ndarray | None = None) -> RawSolve:
         """Solve from ``x0`` with the parameters and bounds of ``problem`` (no rebuild)."""
         lbx, ubx = self.bounds(problem)
         x0 = np.clip(x0, lbx, ubx)
         t0 = time.perf_counter()
-        sol = self.solver(x0=x0, p=self.parameters(problem), lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg)
+        p = self.parameters(problem, refine)
+        sol = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg)
         elapsed = time.perf_counter() - t0
         self.solves += 1
         stats = self.solver.stats()

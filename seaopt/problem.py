@@ -12,8 +12,9 @@ tables (every key optional unless marked; unknown tables or keys are errors):
     Either ``I_l = [..]`` (list of inertias) or ``I_l_min``, ``I_l_max``, ``count``
     (log-spaced); ``d_l`` load viscous friction for all of them (default 0).
 ``[controller]``
-    ``filter`` ("butterworth" | "binomial"), ``filter_order``, ``damping_ratio``
-    (0.875), ``damping_fit_degree`` (8).
+    ``filter`` ("butterworth" | "binomial" | "none"), ``filter_order``, ``damping_ratio``
+    (0.875), ``damping_fit_degree`` (8), ``loop_delay_s`` (loop delay ``T`` [s], 0: the
+    plant sees the command delayed, ``P e^{-sT}``; margins then apply on top of it).
 ``[requirements]``
     :class:`~seaopt.requirements.Requirements` fields; a requirement set to
     ``false`` is switched off.
@@ -118,6 +119,7 @@ class TuningProblem:
     filt: QFilter = field(default_factory=QFilter)
     damping_ratio: float = 0.875
     damping_fit_degree: int = 8
+    loop_delay_s: float = 0.0
     requirements: Requirements = field(default_factory=Requirements)
     bounds: Bounds = field(default_factory=Bounds)
     objective: Objective = field(default_factory=Objective)
@@ -136,11 +138,12 @@ class TuningProblem:
                 f"`controller.damping_fit_degree` must be an integer in [0, 20], got {deg!r}"
             )
         check_proper(self.filt, lumped_actuator(self.plant))
+        check_nonnegative("controller", "loop_delay_s", self.loop_delay_s, "s")
 
     def spec(self) -> LoopSpec:
         """Loop structure: lumped plant controlled with the lumped model inside the DOB."""
         act = lumped_actuator(self.plant)
-        return LoopSpec(act, act, self.filt)
+        return LoopSpec(act, act, self.filt, self.loop_delay_s)
 
 
 _TABLES = {"plant", "loads", "controller", "requirements", "bounds", "objective", "grid"}
@@ -232,7 +235,7 @@ def problem_from_dict(data: dict[str, Any], default_name: str = "problem") -> Tu
     ctrl = _take(
         _table(data, "controller"),
         "controller",
-        {"filter", "filter_order", "damping_ratio", "damping_fit_degree"},
+        {"filter", "filter_order", "damping_ratio", "damping_fit_degree", "loop_delay_s"},
     )
     bounds_t = _take(_table(data, "bounds"), "bounds", {"Kp", "Kd", "wc"})
     obj_t = _take(_table(data, "objective"), "objective", {"weight", "design_load"})
@@ -247,6 +250,7 @@ def problem_from_dict(data: dict[str, Any], default_name: str = "problem") -> Tu
         filt=QFilter(kind=ctrl.get("filter", "butterworth"), order=ctrl.get("filter_order", 2)),
         damping_ratio=_number("controller", "damping_ratio", ctrl.get("damping_ratio", 0.875)),
         damping_fit_degree=ctrl.get("damping_fit_degree", 8),
+        loop_delay_s=_number("controller", "loop_delay_s", ctrl.get("loop_delay_s", 0.0)),
         requirements=_requirements(_table(data, "requirements")),
         bounds=Bounds(**{k: _pair(k, v) for k, v in bounds_t.items()}),
         objective=Objective(

@@ -30,7 +30,7 @@ import numpy as np
 
 from .controller import Design, QFilter, check_proper, feedforward_gain
 from .cx import Cx
-from .model import Actuator, Load, loaded_plant
+from .model import Actuator, Load, check_nonnegative, loaded_plant
 from .poly import Leading, polyadd, polymul, polyval
 
 __all__ = [
@@ -64,14 +64,21 @@ class LoopSpec:
         The model inside the DOB (``P_n``) and the feedforward; usually the lumped one.
     filt : QFilter
         Shape of ``Q``.
+    delay : float
+        Loop delay ``T`` [s], >= 0: the plant receives the command ``u`` delayed,
+        ``P(s) e^{-sT}`` (the input disturbance enters before the delay). Exact on a
+        frequency grid (the factor ``e^{-j omega T}``; no Pade approximation is needed
+        there); the python-control cross-check uses a high-order Pade block.
     """
 
     actuator: Actuator
     nominal: Actuator
     filt: QFilter
+    delay: float = 0.0
 
     def __post_init__(self) -> None:
         check_proper(self.filt, self.nominal)
+        check_nonnegative("controller", "loop_delay_s", self.delay, "s")
 
     @property
     def lam(self) -> float:
@@ -102,11 +109,19 @@ Ratio = Callable[[Sequence[Any], Sequence[Any]], Any]
 
 
 def build_factors(
-    spec: LoopSpec, ratio: Ratio, Kp: Any, Kd: Any, wc: Any, load: tuple[Any, Any] | None
+    spec: LoopSpec,
+    ratio: Ratio,
+    Kp: Any,
+    Kd: Any,
+    wc: Any,
+    load: tuple[Any, Any] | None,
+    delay: Any = None,
 ) -> Factors:
     """Assemble :class:`Factors` with ``ratio(num, den)`` turning polynomials into values.
 
     ``load = (I_l, d_l)`` gives the loaded plant, ``None`` the nominal one (``P = P_n``).
+    ``delay`` is the value of ``e^{-sT}`` in the same arithmetic (``None``: no delay); it
+    multiplies the plant as the controller sees it, never the model ``P_n`` inside the DOB.
     """
     act, nom, filt = spec.actuator, spec.nominal, spec.filt
     Pn = ratio(nom.torque_num, nom.den)
@@ -115,10 +130,13 @@ def build_factors(
     plant = nom if load is None else act
     P = Pn if load is None else ratio(*loaded_plant(act, load[0], load[1]))
     qden = filt.den(wc)
+    Pact = Pn if load is None else Pact
+    if delay is not None:
+        P, Pact = P * delay, Pact * delay
     return Factors(
         P=P,
         Pn=Pn,
-        Pact=Pn if load is None else Pact,
+        Pact=Pact,
         Pql=ratio(polymul(plant.velocity_num, [1.0, 0.0]), plant.den),
         Q=ratio(filt.num(wc), qden),
         Sq=ratio(filt.complement_num(wc), qden),
@@ -211,8 +229,12 @@ def frequency_response(
     def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
         return polyval(num, s) / polyval(den, s) + 0.0 * s
 
-    f = build_factors(spec, ratio, design.Kp, design.Kd, design.wc, _load_pair(load))
+    f = build_factors(spec, ratio, design.Kp, design.Kd, design.wc, _load_pair(load), _delay(spec, s))
     return np.asarray(fn(f), dtype=complex)
+
+
+def _delay(spec: LoopSpec, s: np.ndarray) -> np.ndarray | None:
+    return np.exp(-spec.delay * s) if spec.delay > 0.0 else None
 
 
 def batch_response(
@@ -236,7 +258,7 @@ def batch_response(
     def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
         return polyval(num, s) / polyval(den, s) + 0.0 * s
 
-    f = build_factors(spec, ratio, col[0], col[1], col[2], _load_pair(load))
+    f = build_factors(spec, ratio, col[0], col[1], col[2], _load_pair(load), _delay(spec, s))
     return np.broadcast_to(np.asarray(fn(f), dtype=complex), (col[0].shape[0], s.shape[1]))
 
 
@@ -260,7 +282,8 @@ def casadi_map(spec: LoopSpec, name: str, nominal: bool = False) -> ca.Function:
     def ratio(num: Sequence[Any], den: Sequence[Any]) -> Cx:
         return _cx_polyval(num, s) / _cx_polyval(den, s)
 
-    f = build_factors(spec, ratio, Kp, Kd, wc, None if nominal else (I_l, d_l))
+    delay = Cx(ca.cos(w * spec.delay), -ca.sin(w * spec.delay)) if spec.delay > 0.0 else None
+    f = build_factors(spec, ratio, Kp, Kd, wc, None if nominal else (I_l, d_l), delay)
     h = Cx.lift(fn(f))
     return ca.Function(
         name, [w, Kp, Kd, wc, I_l, d_l], [h.re, h.im],
@@ -310,7 +333,9 @@ def characteristic_polynomial(spec: LoopSpec, design: Design, load: Load | None)
 
         chi = (D_q - N_q) D_p N_n + N_p (N_q D_n + c D_q N_n)
 
-    Its roots are the poles of the minimal loop (plant with the factor ``s``
+    It ignores ``spec.delay`` (a delay has no characteristic polynomial; see
+    :func:`seaopt.metrics.stability`). Its roots are the poles of the minimal loop
+    (plant with the factor ``s``
     cancelled, controller of order ``deg D_q + deg N_n``). A test holds
     ``chi(jw)`` to ``D(jw) D_q D_p N_n`` from :func:`return_difference`.
     """

@@ -21,10 +21,11 @@ from .controller import Design
 from .damping import DampingFit, fit_damping_rule, kd_for_damping
 from .evaluate import Evaluation, check_dict, evaluate, requirement_dict, scenario_dict
 from .guess import GridGuess, GridPoint, grid_guess
-from .metrics import scenario_metrics
-from .nlp import Mode, NLPStructure, RawSolve, TuningNLP
+from .metrics import MetricGrid, peak, scenario_metrics
+from .nlp import N_REFINE, Mode, NLPStructure, RawSolve, TuningNLP
 from .problem import Grid, TuningProblem
 from .requirements import Requirements
+from .responses import dc_value, frequency_response
 
 __all__ = ["Status", "IPOPT_STATUS", "SolverInfo", "TuneResult", "Tuner", "tune"]
 
@@ -258,21 +259,33 @@ class Tuner:
         rebuilt = False
         guess = grid_guess(problem, self._kd_of(problem), guess_shape, k=starts)
         work = problem
+        refine: np.ndarray | None = None
+        x_starts: list[np.ndarray] | None = None
+        raws: list[RawSolve] = []
         for refinement in range(max_refinements + 1):  # noqa: B007 - reported after the loop
             nlp, built = self.nlp(work)
             rebuilt |= built
             t_build += nlp.build_s if built else 0.0
             backed = dataclasses.replace(work, requirements=_backed_off(work.requirements))
-            raws = [nlp.solve(self._start(nlp, work, p), backed) for p in guess.starts]
-            evals = [evaluate(problem, Kp=r.Kp, Kd=max(r.Kd, 0.0), wc=r.wc, check=False) for r in raws]
-            best = _pick(raws, evals)
-            raw, ev = raws[best], evals[best]
+            starts_x = x_starts or [self._start(nlp, work, p) for p in guess.starts]
+            step = [nlp.solve(x0, backed, refine) for x0 in starts_x]
+            raws += step
+            evals = [evaluate(problem, Kp=r.Kp, Kd=max(r.Kd, 0.0), wc=r.wc, check=False) for r in step]
+            best = _pick(step, evals)
+            raw, ev = step[best], evals[best]
             if not (IPOPT_STATUS.get(raw.return_status) == "solved" and not ev.feasible):
                 break
-            # IPOPT met the sampled constraints but the exact check did not: refine the grid
-            g = work.grid
+            # IPOPT met the sampled constraints but the exact check did not
+            if set(ev.violated) == {"effort_max_db"} and work.requirements.effort_map == "nominal":
+                # the nominal effort peaks between grid points: sample around the exact peak (a
+                # parameter of the built NLP, no rebuild) and re-solve from the last solution
+                refine = _effort_peak(problem, ev.design) * np.geomspace(0.97, 1.03, N_REFINE)
+                x_starts = [raw.x]
+                continue
+            g = work.grid  # otherwise refine the whole grid (a new structure: one more build)
             work = dataclasses.replace(work, grid=Grid(omega_min=g.omega_min, omega_max=g.omega_max,
                                                        points=2 * g.points))
+            refine, x_starts = None, None
         if check:
             d = ev.design
             ev = evaluate(problem, Kp=d.Kp, Kd=d.Kd, wc=d.wc, check=True)
@@ -288,6 +301,15 @@ class Tuner:
             rebuilt=rebuilt,
         )
         return _result(problem, self.mode, raw, ev, info, guess)
+
+
+def _effort_peak(problem: TuningProblem, design: Design) -> float:
+    """Frequency [rad/s] of the exact peak of the nominal effort map."""
+    spec = problem.spec()
+    omega = MetricGrid().omega()
+    _, where = peak(lambda w: frequency_response(spec, "H_ru", design, w, None), omega,
+                    dc_value(spec, "H_ru", design, None))
+    return where if where > 0.0 else float(omega[-1])
 
 
 def _pick(raws: list[RawSolve], evals: list[Evaluation]) -> int:

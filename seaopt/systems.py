@@ -299,6 +299,21 @@ def _controller_blocks(spec: LoopSpec, design: Design) -> list[ct.StateSpace]:
     ]
 
 
+#: order of the Pade approximation of the loop delay: its phase error at omega T = 1 is ~1e-18
+PADE_ORDER = 8
+
+
+def delay_block(spec: LoopSpec, inp: str, out: str) -> list[ct.StateSpace]:
+    """The loop delay ``e^{-sT}`` from ``inp`` to ``out`` as a Pade block ([] without delay).
+
+    The exact metrics use the factor ``e^{-j omega T}``; this route is the independent check.
+    """
+    if spec.delay <= 0.0:
+        return [ct.summing_junction([inp], out, name="delay")]
+    num, den = ct.pade(spec.delay, PADE_ORDER)
+    return [realise([list(num)], list(den), [inp], out, name="delay")]
+
+
 def _plant_blocks(spec: LoopSpec, load: Load | None) -> list[ct.StateSpace]:
     """Loaded actuator + load, or the nominal actuator with the load locked."""
     if load is None:
@@ -359,7 +374,8 @@ def closed_loop(spec: LoopSpec, design: Design, load: Load | None = None) -> ct.
     blocks = [
         *_plant_blocks(spec, load),
         *_controller_blocks(spec, design),
-        ct.summing_junction(["u", "d"], "tau_m", name="tau_m_sum"),
+        ct.summing_junction(["u", "d"], "tau_cmd", name="tau_m_sum"),
+        *delay_block(spec, "tau_cmd", "tau_m"),
     ]
     return _close_rate_loop(
         blocks,
@@ -392,7 +408,8 @@ def transparency_loop(spec: LoopSpec, design: Design, *, nominal: bool = False) 
     blocks = [
         actuator_block(act),
         *_controller_blocks(spec, design),
-        ct.summing_junction(["u"], "tau_m", name="tau_m_sum"),
+        ct.summing_junction(["u"], "tau_cmd", name="tau_m_sum"),
+        *delay_block(spec, "tau_cmd", "tau_m"),
     ]
     return _close_rate_loop(
         blocks,
@@ -417,13 +434,14 @@ def loop_gain_system(spec: LoopSpec, design: Design, load: Load | None = None) -
     control.StateSpace
         Input ``tau_m``, output ``u_return = -u`` [N m].
     """
-    blocks = [*_plant_blocks(spec, load), *_controller_blocks(spec, design)]
+    blocks = [*_plant_blocks(spec, load), *_controller_blocks(spec, design),
+              *delay_block(spec, "u", "u_delayed")]
     sys = _close_rate_loop(
         blocks,
         inputs=["tau_m"],
         inplist=["actuator.tau_m"],
         outputs=["u"],
-        outlist=["u_sum.u"],
+        outlist=["delay.u_delayed"],
         ignore=["pd.r", "y_sum.n", "ydot_sum.n_dot"],
     )
     return ct.ss(sys.A, sys.B, -sys.C, -sys.D, inputs=["tau_m"], outputs=["u_return"])

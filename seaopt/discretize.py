@@ -1,0 +1,618 @@
+"""Discrete-time versions of the PD + DOB controller, and how far each is from the continuous one.
+
+The controller (formulation.md section 2) is the two-input, one-output map
+
+    u = [ (lambda + K_p) r - (C + Q P_n^-1) y_m ] / (1 - Q)
+
+from the reference ``r`` and the measured torque ``y_m`` [N m] to the motor
+torque command ``u`` [N m]. Choices made here (SI units, frequencies in rad/s):
+
+- *Derivative roll-off.* ``C = K_p + K_d s`` is improper, so the continuous
+  reference for every discretisation is ``C(s) = K_p + K_d s / (1 + s / omega_d)``.
+  The default ``omega_d = 2 / Ts`` (8000 rad/s at the default 4 kHz) lies well above the
+  loop's crossover (~1000 rad/s for the designs here) and below the Nyquist frequency
+  ``pi / Ts`` (0.64 of it), and with it the Tustin image of the filtered derivative
+  is exactly the backward difference ``K_d (1 - z^-1) / Ts`` one would code by hand;
+  its phase lag at 1000 rad/s (7.1 deg) equals the half-sample delay every discrete
+  derivative has. With ``K_d = 0`` there is no roll-off (it would cancel).
+- *Integrator.* With the DOB, ``1 - Q`` vanishes at ``s = 0``, so the controller
+  has an exact pole at the origin. Its polynomials keep an exact zero constant term,
+  every method maps it to ``z = 1``, and the discrete denominator is rebuilt as
+  ``(1 - z^-1) * rest`` (rounding-level exact). With ``Q = 0`` (no DOB) the model
+  ``P_n`` cancels from the formula and is left out.
+- *Sample time.* ``DEFAULT_TS = 0.25 ms`` (4 kHz). The report's fixed-step Simulink
+  model does not state its step; 4 kHz puts the Nyquist frequency (12.6 krad/s) a
+  decade above the crossover, and half a sample (0.125 ms) is a tenth of the
+  1.25 ms delay margin the design guarantees.
+- *Coefficients.* A :class:`DiscreteController` holds its polynomials in ascending
+  powers of ``z^-1`` (``b_0 + b_1 z^-1 + ...``), denominator normalised to
+  ``a_0 = 1``; numerators and denominator have equal length, so the same arrays
+  are also the coefficients in descending powers of ``z``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy import signal
+
+from .controller import Design
+from .errors import SeaoptError, ValidationError
+from .poly import Coeffs, polyadd, polymul, polyscale, real_coeffs
+from .responses import LoopSpec
+from .systems import realise
+
+__all__ = [
+    "METHODS",
+    "CHANNELS",
+    "DEFAULT_TS",
+    "default_omega_d",
+    "check_sample_time",
+    "controller_tf",
+    "controller_response",
+    "DiscreteController",
+    "discretize",
+    "fit_discrete_tf",
+    "DiscretisationError",
+    "compare",
+]
+
+#: Discretisation methods accepted by :func:`discretize`.
+METHODS = ("zoh", "tustin", "tustin_prewarp", "matched", "backward_euler", "least_squares")
+#: Controller inputs, in the order of the rows of every response array.
+CHANNELS = ("r", "y_m")
+#: Default sample time [s] (4 kHz; see the module docstring).
+DEFAULT_TS = 2.5e-4
+
+# scipy.signal.cont2discrete's names for the methods it implements
+_SCIPY_METHOD = {"zoh": "zoh", "tustin": "bilinear", "tustin_prewarp": "bilinear",
+                 "backward_euler": "backward_diff"}
+_FIT_POINTS = 400  # log-spaced frequencies of the least-squares fit
+_FIT_DECADES = 4.0  # the fit grid spans band * 1e-4 ... band
+_SK_ITERATIONS = 10  # Sanathanan-Koerner re-weightings after the Levy start
+
+
+def default_omega_d(Ts: float) -> float:
+    """Default derivative roll-off ``omega_d = 2 / Ts`` [rad/s] (module docstring)."""
+    return 2.0 / Ts
+
+
+def _is_real_number(x: Any) -> bool:
+    return isinstance(x, (int, float, np.floating, np.integer)) and not isinstance(x, bool)
+
+
+def check_sample_time(Ts: float, wc: float) -> None:
+    """Reject a sample time that is not positive and finite, or too slow for the DOB.
+
+    Parameters
+    ----------
+    Ts : float
+        Sample time [s].
+    wc : float
+        DOB cut-off [rad/s]; the Nyquist frequency ``pi / Ts`` must exceed it.
+
+    Raises
+    ------
+    ValidationError
+        Naming ``simulation.Ts``.
+
+    Examples
+    --------
+    >>> check_sample_time(2.5e-4, 542.25)
+    """
+    if not _is_real_number(Ts) or not math.isfinite(Ts) or Ts <= 0:
+        raise ValidationError(f"`simulation.Ts` must be a positive, finite sample time (s), got {Ts!r}")
+    if Ts >= math.pi / wc:
+        raise ValidationError(
+            f"`simulation.Ts` must be < pi / w_c = {math.pi / wc:.6g} s (the Nyquist frequency pi / Ts "
+            f"must exceed the DOB cut-off w_c = {wc:g} rad/s), got {Ts!r}"
+        )
+
+
+def _check_frequency(name: str, value: Any, upper: float | None = None) -> float:
+    if not _is_real_number(value) or not math.isfinite(value) or value <= 0:
+        raise ValidationError(
+            f"`simulation.{name}` must be a positive, finite frequency (rad/s), got {value!r}"
+        )
+    if upper is not None and value >= upper:
+        raise ValidationError(f"`simulation.{name}` must be < pi / Ts = {upper:.6g} rad/s, got {value!r}")
+    return float(value)
+
+
+def _pd_polys(design: Design, omega_d: float) -> tuple[Coeffs, Coeffs]:
+    """Numerator and denominator of ``C = K_p + K_d s / (1 + s / omega_d)``."""
+    if design.Kd == 0.0:
+        return [design.Kp], [1.0]
+    if math.isinf(omega_d):
+        return [design.Kd, design.Kp], [1.0]
+    roll = [1.0 / omega_d, 1.0]
+    return polyadd(polyscale(roll, design.Kp), [design.Kd, 0.0]), roll
+
+
+def controller_tf(
+    spec: LoopSpec, design: Design, omega_d: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Continuous controller ``u = (num_r r + num_y y_m) / den`` as polynomials in ``s``.
+
+    Over the common denominator ``den = C_d P_n,num (1 - Q)_num``::
+
+        num_r = (lambda + K_p) Q_den C_d P_n,num
+        num_y = -(C_n Q_den P_n,num + Q_num P_n,den C_d)
+
+    with ``C = C_n / C_d``; without a DOB (``Q = 0``) ``P_n`` is replaced by 1.
+
+    Parameters
+    ----------
+    spec : LoopSpec
+        Loop structure (``spec.nominal`` is ``P_n``, ``spec.filt`` is ``Q``).
+    design : Design
+        Tunables ``K_p`` [-], ``K_d`` [s], ``w_c`` [rad/s].
+    omega_d : float
+        Derivative roll-off [rad/s], > 0; ``math.inf`` for the ideal (improper) derivative.
+
+    Returns
+    -------
+    num_r, num_y, den : numpy.ndarray
+        Coefficients, highest power first, all of length ``deg(den) + 1`` (unless improper),
+        ``den`` monic; with the DOB, ``den[-1]`` is exactly 0 (the integrator).
+
+    Examples
+    --------
+    >>> from seaopt.controller import NO_DOB
+    >>> from seaopt.model import TABLE1, lumped_actuator
+    >>> act = lumped_actuator(TABLE1)
+    >>> nr, ny, d = controller_tf(LoopSpec(act, act, NO_DOB), Design(Kp=2.0, Kd=0.01, wc=1.0), 1e3)
+    >>> nr.tolist(), ny.tolist(), d.tolist()
+    ([3.0, 3000.0], [-12.0, -2000.0], [1.0, 1000.0])
+    """
+    filt, nom = spec.filt, spec.nominal
+    c_num, c_den = _pd_polys(design, omega_d)
+    pn, pd = (nom.torque_num, nom.den) if filt.active else ([1.0], [1.0])
+    qn, qd, sq = filt.num(design.wc), filt.den(design.wc), filt.complement_num(design.wc)
+    den = real_coeffs(polymul(c_den, pn, sq))
+    num_r = polymul([spec.lam + design.Kp], qd, c_den, pn)
+    num_y = polyscale(polyadd(polymul(c_num, qd, pn), polymul(qn, pd, c_den)), -1.0)
+    nums = [real_coeffs(n) for n in (num_r, num_y)]
+    width = max(len(den), *(len(n) for n in nums))
+    padded = [np.concatenate([np.zeros(width - len(p)), p]) / den[0] for p in (*nums, den)]
+    return padded[0], padded[1], padded[2]
+
+
+def controller_response(spec: LoopSpec, design: Design, omega: np.ndarray, omega_d: float) -> np.ndarray:
+    """Continuous controller's frequency response, shape ``(2, n_omega)``: rows ``u/r``, ``u/y_m``.
+
+    Parameters
+    ----------
+    spec, design : LoopSpec, Design
+        As in :func:`controller_tf`.
+    omega : numpy.ndarray
+        Frequencies [rad/s], > 0.
+    omega_d : float
+        Derivative roll-off [rad/s] (``math.inf``: ideal derivative).
+    """
+    s = 1j * np.asarray(omega, dtype=float)
+    num_r, num_y, den = controller_tf(spec, design, omega_d)
+    d = np.polyval(den, s)
+    return np.vstack([np.polyval(num_r, s) / d, np.polyval(num_y, s) / d])
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class DiscreteController:
+    """A discrete controller ``u = (num[0] r + num[1] y_m) / den``, polynomials in ``z^-1``.
+
+    Parameters
+    ----------
+    num : numpy.ndarray
+        Shape ``(2, n + 1)``: numerators of the ``r`` and ``y_m`` channels, ascending powers of ``z^-1``.
+    den : numpy.ndarray
+        Shape ``(n + 1,)``: common denominator, ascending powers of ``z^-1``, ``den[0] = 1``.
+    Ts : float
+        Sample time [s].
+    method : str
+        One of :data:`METHODS`.
+    omega_d : float
+        Derivative roll-off of the continuous controller it approximates [rad/s].
+    integrators : int
+        Number of factors ``(1 - z^-1)`` of ``den`` (1 with the DOB, else 0).
+    """
+
+    num: np.ndarray
+    den: np.ndarray
+    Ts: float
+    method: str
+    omega_d: float
+    integrators: int
+
+    @property
+    def order(self) -> int:
+        """Number of states (``len(den) - 1``)."""
+        return len(self.den) - 1
+
+    def poles(self) -> np.ndarray:
+        """Roots of the denominator in ``z``."""
+        return np.roots(self.den) if self.order else np.zeros(0, dtype=complex)
+
+    def frequency_response(self, omega: np.ndarray) -> np.ndarray:
+        """Response at ``z = exp(j omega Ts)``, shape ``(2, n_omega)``; ``omega`` in rad/s."""
+        w = np.exp(-1j * np.asarray(omega, dtype=float) * self.Ts)  # z^-1
+        d = np.polyval(self.den[::-1], w)
+        return np.vstack([np.polyval(b[::-1], w) / d for b in self.num])
+
+    @functools.cached_property
+    def _matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        sys = realise(list(self.num), list(self.den), list(CHANNELS), "u")
+        return (np.asarray(sys.A), np.asarray(sys.B), np.asarray(sys.C), np.asarray(sys.D))
+
+    def state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Realisation ``x+ = A x + B [r, y_m]``, ``u = C x + D [r, y_m]`` (balanced observable form)."""
+        return tuple(m.copy() for m in self._matrices)  # type: ignore[return-value]
+
+    def step(self, x: np.ndarray, r: float, y_m: float) -> tuple[float, np.ndarray]:
+        """One sample: command ``u`` [N m] now and the next state, from state ``x``."""
+        A, B, C, D = self._matrices
+        v = np.array([r, y_m], dtype=float)
+        return float((C @ x + D @ v)[0]), A @ x + B @ v
+
+
+def _origin_roots(p: np.ndarray) -> int:
+    """Multiplicity of the exact root ``s = 0`` (trailing exact zeros)."""
+    nz = np.flatnonzero(p)
+    return int(len(p) - 1 - nz[-1]) if nz.size else 0
+
+
+def _pin_integrators(den: np.ndarray, k: int) -> np.ndarray:
+    """Rebuild ``den`` (ascending ``z^-1``) as ``(1 - z^-1)^k * q`` with ``q`` from deflation.
+
+    Raises
+    ------
+    SeaoptError
+        If ``den`` has no root near ``z = 1`` to deflate.
+    """
+    return np.convolve(_deflate(den, k), _unit_roots(k))
+
+
+def _unit_roots(k: int) -> np.ndarray:
+    """``(z - 1)^k`` descending in ``z``, i.e. ``(1 - z^-1)^k`` ascending in ``z^-1``."""
+    out = np.ones(1)
+    for _ in range(k):
+        out = np.convolve(out, [1.0, -1.0])
+    return out
+
+
+def _deflate(den: np.ndarray, k: int) -> np.ndarray:
+    """Quotient of ``den`` (ascending ``z^-1``) by ``(1 - z^-1)^k``, the remainders checked to vanish."""
+    for _ in range(k):
+        if abs(den.sum()) > 1e-8 * np.abs(den).sum():
+            raise SeaoptError(f"the discrete denominator lost the integrator (den(1) = {den.sum():.3g})")
+        den = np.cumsum(den)[:-1]
+    return den
+
+
+def _via_scipy(nums: np.ndarray, den: np.ndarray, dt: float, method: str) -> tuple[np.ndarray, np.ndarray]:
+    """``scipy.signal.cont2discrete`` on a balanced realisation, back to polynomials."""
+    sys = realise(list(nums), list(den), list(CHANNELS), "u")
+    Ad, Bd, Cd, Dd, _ = signal.cont2discrete((sys.A, sys.B, sys.C, sys.D), dt, method=method)
+    rows = [signal.ss2tf(Ad, Bd, Cd, Dd, input=j) for j in range(nums.shape[0])]
+    return np.vstack([r[0][0] for r in rows]), np.asarray(rows[0][1], dtype=float)
+
+
+def _matched(nums: np.ndarray, den: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """Matched pole-zero: roots ``p -> exp(p Ts)``, zeros at infinity ``-> z = -1``.
+
+    The gain matches the leading term at the origin: ``lim s^k G(s)`` against
+    ``lim ((z - 1) / Ts)^k G(z)`` (``k`` = poles minus zeros at ``s = 0``), which is
+    the DC gain when ``k = 0`` and stays finite with the integrator.
+    """
+    n = len(den) - 1
+    b = _origin_roots(den)
+    den0 = den[: len(den) - b]
+    den_d0 = np.real(np.poly(np.exp(np.roots(den0) * Ts)))
+    den_d = np.convolve(_unit_roots(b), den_d0)
+    out = []
+    for num in nums:
+        num = real_coeffs(num)
+        a = _origin_roots(num)
+        num0 = num[: len(num) - a]
+        zeros = np.concatenate([np.exp(np.roots(num0) * Ts), -np.ones(n - (len(num) - 1))])
+        num_d0 = np.real(np.poly(zeros))
+        gain = (num0[-1] / den0[-1]) * np.polyval(den_d0, 1.0) / np.polyval(num_d0, 1.0) * Ts ** (b - a)
+        out.append(gain * np.convolve(_unit_roots(a), num_d0))
+    return np.vstack(out), den_d
+
+
+def fit_discrete_tf(
+    omega: np.ndarray, target: np.ndarray, Ts: float, order: int, *, integrators: int = 0,
+    iterations: int = _SK_ITERATIONS,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares discrete transfer functions with one denominator fitted to frequency responses.
+
+    Minimises the relative error ``sum |1 - H(z_k) / G(j omega_k)|^2`` over every channel,
+    ``z_k = exp(j omega_k Ts)``, by Levy's linearisation ``A G - B = 0`` followed by
+    Sanathanan-Koerner iterations (weights ``1 / |A_prev|``). ``integrators`` factors
+    ``(1 - z^-1)`` of ``A`` are fixed, not fitted.
+
+    Parameters
+    ----------
+    omega : numpy.ndarray
+        Fit frequencies [rad/s], shape ``(n_omega,)``.
+    target : numpy.ndarray
+        Responses to fit, shape ``(n_channels, n_omega)``, nonzero.
+    Ts : float
+        Sample time [s].
+    order : int
+        Degree in ``z^-1`` of the denominator and of every numerator.
+    integrators : int
+        Fixed roots at ``z = 1``.
+    iterations : int
+        Maximum number of Sanathanan-Koerner iterations.
+
+    Returns
+    -------
+    num, den : numpy.ndarray
+        Shapes ``(n_channels, order + 1)`` and ``(order + 1,)``, ascending powers of ``z^-1``, ``den[0] = 1``.
+
+    Examples
+    --------
+    >>> w = np.linspace(1.0, 3000.0, 50)
+    >>> zinv = np.exp(-1j * w * 1e-3)
+    >>> num, den = fit_discrete_tf(w, [(0.5 + 0.2 * zinv) / (1 - 0.6 * zinv)], 1e-3, 1)
+    >>> np.round(num, 12).tolist(), np.round(den, 12).tolist()
+    ([[0.5, 0.2]], [1.0, -0.6])
+    """
+    G = np.atleast_2d(np.asarray(target, dtype=complex))
+    w = np.exp(-1j * np.asarray(omega, dtype=float) * Ts)
+    m = order - integrators
+    powers = w[:, None] ** np.arange(order + 1)[None, :]  # (n_omega, order + 1)
+    F = (1.0 - w)[None, :] ** integrators * G  # known factor moved into the target
+    a = np.zeros(m)
+    for _ in range(iterations + 1):
+        a_prev = a
+        weight = 1.0 / (np.abs(np.polyval(np.r_[1.0, a][::-1], w))[None, :] * np.abs(F))
+        a, b = _levy_step(F * weight, powers, weight, m)
+        if np.allclose(a, a_prev, rtol=1e-13, atol=1e-13):
+            break
+    den = np.convolve(np.r_[1.0, a], _unit_roots(integrators))
+    return b, den
+
+
+def _levy_step(
+    FW: np.ndarray, powers: np.ndarray, weight: np.ndarray, m: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """One weighted linear solve of ``F (1 + sum a_i z^-i) - sum b_i z^-i = 0`` for all channels."""
+    n_ch, n_w = FW.shape
+    nb = powers.shape[1]
+    M = np.zeros((n_ch * n_w, m + n_ch * nb), dtype=complex)
+    for c in range(n_ch):
+        rows = slice(c * n_w, (c + 1) * n_w)
+        M[rows, :m] = FW[c][:, None] * powers[:, 1 : m + 1]
+        M[rows, m + c * nb : m + (c + 1) * nb] = -weight[c][:, None] * powers
+    rhs = -FW.ravel()
+    Mr, rr = np.vstack([M.real, M.imag]), np.concatenate([rhs.real, rhs.imag])
+    scale = np.linalg.norm(Mr, axis=0)
+    scale[scale == 0.0] = 1.0
+    x = np.linalg.lstsq(Mr / scale, rr, rcond=None)[0] / scale
+    return x[:m], x[m:].reshape(n_ch, nb)
+
+
+def _least_squares(
+    spec: LoopSpec, design: Design, Ts: float, omega_d: float, order: int, band: float, k: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Fit to the continuous response on a log grid ``band * 1e-4 ... band``; check stability."""
+    omega = np.geomspace(band * 10.0**-_FIT_DECADES, band, _FIT_POINTS)
+    num, den = fit_discrete_tf(omega, controller_response(spec, design, omega, omega_d), Ts, order,
+                               integrators=k)
+    rest = np.roots(_deflate(den, k))
+    bad = rest[np.abs(rest) >= 1.0]
+    if bad.size:
+        raise SeaoptError(
+            f"least-squares fit of order {order} has unstable pole(s) at z = {np.round(bad, 6).tolist()} "
+            "(besides the integrator); try a lower `simulation.fit_order` or a narrower "
+            "`simulation.fit_band`"
+        )
+    return num, den
+
+
+def _check_options(method: str, prewarp: Any, fit_order: Any, fit_band: Any) -> None:
+    if method not in METHODS:
+        allowed_methods = ", ".join(map(repr, METHODS))
+        raise ValidationError(f"`simulation.method` must be one of {allowed_methods}, got {method!r}")
+    given = {"prewarp": prewarp, "fit_order": fit_order, "fit_band": fit_band}
+    allowed = {"tustin_prewarp": {"prewarp"}, "least_squares": {"fit_order", "fit_band"}}.get(method, set())
+    extra = sorted(k for k, v in given.items() if v is not None and k not in allowed)
+    if extra:
+        raise ValidationError(f"`simulation.{extra[0]}` does not apply to method {method!r}")
+
+
+def discretize(
+    spec: LoopSpec, design: Design, Ts: float = DEFAULT_TS, method: str = "least_squares", *,
+    omega_d: float | None = None, prewarp: float | None = None, fit_order: int | None = None,
+    fit_band: float | None = None,
+) -> DiscreteController:
+    """Discretise the controller (with its derivative roll-off) by one of :data:`METHODS`.
+
+    Parameters
+    ----------
+    spec, design : LoopSpec, Design
+        The controller (:func:`controller_tf`).
+    Ts : float
+        Sample time [s], ``0 < Ts < pi / w_c``.
+    method : str
+        ``"zoh"``, ``"tustin"``, ``"tustin_prewarp"`` (exact at ``prewarp``), ``"matched"``
+        (pole-zero), ``"backward_euler"`` or ``"least_squares"`` (:func:`fit_discrete_tf`).
+    omega_d : float, optional
+        Derivative roll-off [rad/s]; default :func:`default_omega_d`.
+    prewarp : float, optional
+        Prewarp frequency of ``"tustin_prewarp"`` [rad/s], below ``pi / Ts``; default ``w_c``.
+    fit_order : int, optional
+        Order of ``"least_squares"``, >= the number of integrators; default the continuous order.
+    fit_band : float, optional
+        Upper fit frequency of ``"least_squares"`` [rad/s], ``<= pi / Ts``; default ``0.8 pi / Ts``.
+
+    Returns
+    -------
+    DiscreteController
+
+    Raises
+    ------
+    ValidationError
+        For a bad sample time, method, or option (or an option the method does not use).
+    SeaoptError
+        If the least-squares fit has an unstable pole besides the integrator.
+
+    Examples
+    --------
+    >>> from seaopt.controller import BUTTERWORTH2
+    >>> from seaopt.model import TABLE1, lumped_actuator
+    >>> act = lumped_actuator(TABLE1)
+    >>> dc = discretize(LoopSpec(act, act, BUTTERWORTH2), Design(Kp=4.6, Kd=0.024, wc=542.0), method="tustin")
+    >>> dc.order, dc.integrators, bool(abs(dc.den.sum()) < 1e-14)
+    (4, 1, True)
+    """
+    _check_options(method, prewarp, fit_order, fit_band)
+    check_sample_time(Ts, design.wc)
+    Ts = float(Ts)
+    nyquist = math.pi / Ts
+    wd = default_omega_d(Ts) if omega_d is None else _check_frequency("omega_d", omega_d)
+    num_r, num_y, den = controller_tf(spec, design, wd)
+    nums = np.vstack([num_r, num_y])
+    k = _origin_roots(den)
+    if len(den) == 1:  # a static gain is its own discretisation
+        num_d, den_d = nums, den
+    elif method == "matched":
+        num_d, den_d = _matched(nums, den, Ts)
+    elif method == "least_squares":
+        order = len(den) - 1 if fit_order is None else _check_order(fit_order, k)
+        band = 0.8 * nyquist
+        if fit_band is not None:
+            band = _check_frequency("fit_band", fit_band, nyquist * (1.0 + 1e-12))
+        num_d, den_d = _least_squares(spec, design, Ts, wd, order, band, k)
+    else:
+        dt = Ts
+        if method == "tustin_prewarp":
+            wp = design.wc if prewarp is None else _check_frequency("prewarp", prewarp, nyquist)
+            dt = 2.0 * math.tan(wp * Ts / 2.0) / wp  # bilinear with s = wp / tan(wp Ts / 2) (z-1)/(z+1)
+        num_d, den_d = _via_scipy(nums, den, dt, _SCIPY_METHOD[method])
+    num_d, den_d = num_d / den_d[0], den_d / den_d[0]
+    den_d = _pin_integrators(den_d, k)
+    for arr in (num_d, den_d):
+        arr.setflags(write=False)
+    return DiscreteController(num=num_d, den=den_d, Ts=Ts, method=method, omega_d=wd, integrators=k)
+
+
+def _check_order(fit_order: Any, k: int) -> int:
+    is_int = isinstance(fit_order, (int, np.integer)) and not isinstance(fit_order, bool)
+    if not is_int or not k <= fit_order <= 20:
+        raise ValidationError(f"`simulation.fit_order` must be an integer in [{k}, 20], got {fit_order!r}")
+    return int(fit_order)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class DiscretisationError:
+    """Error of one discrete controller against the continuous one, per channel (:data:`CHANNELS`).
+
+    Parameters
+    ----------
+    method : str
+        Discretisation method.
+    Ts : float
+        Sample time [s].
+    omega : numpy.ndarray
+        Frequencies [rad/s], shape ``(n_omega,)``.
+    mag_error_db : numpy.ndarray
+        ``20 log10 |H_d / H_c|`` [dB], shape ``(2, n_omega)``.
+    phase_error_deg : numpy.ndarray
+        ``angle(H_d / H_c)`` [deg] in ``(-180, 180]``, shape ``(2, n_omega)``.
+
+    The summary statistics (shape ``(2,)``) are of the *absolute* errors over the grid.
+    """
+
+    method: str
+    Ts: float
+    omega: np.ndarray
+    mag_error_db: np.ndarray
+    phase_error_deg: np.ndarray
+
+    @property
+    def mag_mean_db(self) -> np.ndarray:
+        """Mean absolute magnitude error per channel [dB]."""
+        return np.mean(np.abs(self.mag_error_db), axis=1)
+
+    @property
+    def mag_std_db(self) -> np.ndarray:
+        """Standard deviation of the absolute magnitude error per channel [dB]."""
+        return np.std(np.abs(self.mag_error_db), axis=1)
+
+    @property
+    def mag_max_db(self) -> np.ndarray:
+        """Largest absolute magnitude error per channel [dB]."""
+        return np.max(np.abs(self.mag_error_db), axis=1)
+
+    @property
+    def phase_mean_deg(self) -> np.ndarray:
+        """Mean absolute phase error per channel [deg]."""
+        return np.mean(np.abs(self.phase_error_deg), axis=1)
+
+    @property
+    def phase_std_deg(self) -> np.ndarray:
+        """Standard deviation of the absolute phase error per channel [deg]."""
+        return np.std(np.abs(self.phase_error_deg), axis=1)
+
+    @property
+    def phase_max_deg(self) -> np.ndarray:
+        """Largest absolute phase error per channel [deg]."""
+        return np.max(np.abs(self.phase_error_deg), axis=1)
+
+    def summary(self) -> str:
+        """One line per channel: mean +- std (max) of the magnitude and phase errors."""
+        return "\n".join(
+            f"{self.method:>15s} u/{ch:<3s} |dB| {self.mag_mean_db[i]:.3g} +- {self.mag_std_db[i]:.3g} "
+            f"(max {self.mag_max_db[i]:.3g})  |deg| {self.phase_mean_deg[i]:.3g} +- "
+            f"{self.phase_std_deg[i]:.3g} (max {self.phase_max_deg[i]:.3g})"
+            for i, ch in enumerate(CHANNELS)
+        )
+
+
+def compare(
+    spec: LoopSpec, design: Design, Ts: float = DEFAULT_TS, methods: Sequence[str] = METHODS,
+    omega: np.ndarray | None = None, *, omega_d: float | None = None,
+) -> tuple[DiscretisationError, ...]:
+    """Frequency-response error of each method against the continuous controller (report Figs. 12-13).
+
+    Parameters
+    ----------
+    spec, design : LoopSpec, Design
+        The controller.
+    Ts : float
+        Sample time [s].
+    methods : sequence of str
+        Methods to compare, from :data:`METHODS`.
+    omega : numpy.ndarray, optional
+        Frequencies [rad/s]; default 400 log-spaced points on ``1 ... 0.9 pi / Ts``.
+    omega_d : float, optional
+        Derivative roll-off [rad/s], the same for the discrete and continuous controllers;
+        default :func:`default_omega_d`.
+
+    Returns
+    -------
+    tuple of DiscretisationError
+        One per method, in the order given.
+    """
+    check_sample_time(Ts, design.wc)
+    wd = default_omega_d(Ts) if omega_d is None else _check_frequency("omega_d", omega_d)
+    w = np.geomspace(1.0, 0.9 * math.pi / Ts, 400) if omega is None else np.asarray(omega, dtype=float)
+    if w.ndim != 1 or not np.all(np.isfinite(w)) or np.any(w <= 0):
+        raise ValidationError("`omega` must be a 1-D array of positive, finite frequencies (rad/s)")
+    Hc = controller_response(spec, design, w, wd)
+    out = []
+    for method in methods:
+        ratio = discretize(spec, design, Ts, method, omega_d=wd).frequency_response(w) / Hc
+        out.append(DiscretisationError(
+            method=method, Ts=float(Ts), omega=w, mag_error_db=20.0 * np.log10(np.abs(ratio)),
+            phase_error_deg=np.degrees(np.angle(ratio)),
+        ))
+    return tuple(out)
