@@ -1,0 +1,21 @@
+"""The README's two commands exist, and CI runs the README's test command."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+INSTALL_AND_RUN = "pip install -e . && seaopt tune problems/paper.toml"
+TEST_COMMAND = 'pip install -e ".[test]" && pytest'
+
+
+def test_readme_gives_both_commands():
+    text = (ROOT / "README.md").read_text()
+    assert INSTALL_AND_RUN in text
+    assert TEST_COMMAND in text
+
+
+def test_ci_runs_the_readme_test_command():
+    lines = [ln.strip() for ln in (ROOT / ".ci" / "run").read_text().splitlines()]
+    assert 'python -m pip install --quiet -e ".[test]"' in lines
+    assert lines[-1] == "pytest"  # the README's test command, last, so its status is CI's
