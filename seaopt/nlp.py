@@ -57,14 +57,20 @@ from .poly import polyadd, polymul
 from .problem import TuningProblem
 from .responses import LoopSpec, casadi_dc_value, casadi_map
 
-__all__ = ["Mode", "NLPStructure", "TuningNLP", "RawSolve"]
+__all__ = ["Mode", "NLPStructure", "TuningNLP", "RawSolve", "bands"]
 
 Mode = Literal["rule", "free"]
 
-#: band grids (multiples of the variable they are scaled by)
-BAND_BELOW = np.geomspace(1e-3, 0.99, 40)
-BAND_ABOVE = np.geomspace(1.01, 100.0, 40)
-BAND_REQUIREMENT = np.geomspace(1e-3, 1.0, 40)
+def bands(points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Band grids below a first crossing, above the last gain crossover, below the minimum bandwidth.
+
+    Each is a multiple of the variable or level it is scaled by. One band sample per
+    5 grid points (40 for the default 200), so refining the grid refines the bands too
+    (a narrow dip of ``|H_ry|`` between band samples is what the exact check most
+    often catches).
+    """
+    n = max(20, points // 5)
+    return np.geomspace(1e-3, 0.99, n), np.geomspace(1.01, 100.0, n), np.geomspace(1e-3, 1.0, n)
 #: parametric samples of the nominal effort bound, placed around an exact peak on refinement
 N_REFINE = 9
 
@@ -214,13 +220,14 @@ class TuningNLP:
             re, im = fn(omega, Kp, Kd, wc, I_l, d_l)
             return re, im
 
+        band_below, band_above, band_requirement = bands(st.grid[2])
         # objective: omega_b at the design load, omega_0 of H_qly
         wb, w0 = ca.exp(lwb), ca.exp(lw0)
         half_dc2 = 0.5 * dc_ry(Kp, Kd, wc, P_design) ** 2
         add(mag2(maps["H_ry"], wb, P_design) / half_dc2 - 1.0, 0.0, 0.0)
-        add(mag2(maps["H_ry"], wb * BAND_BELOW, P_design) / half_dc2 - 1.0, 0.0, math.inf)
+        add(mag2(maps["H_ry"], wb * band_below, P_design) / half_dc2 - 1.0, 0.0, math.inf)
         add(mag2(maps["H_qly"], w0, P_design) - 1.0, 0.0, 0.0)
-        add(mag2(maps["H_qly"], w0 * BAND_BELOW, P_design) - 1.0, -math.inf, 0.0)
+        add(mag2(maps["H_qly"], w0 * band_below, P_design) - 1.0, -math.inf, 0.0)
         f = P_weight / wb + (1.0 - P_weight) / w0
 
         grid = np.geomspace(st.grid[0], st.grid[1], st.grid[2])
@@ -228,7 +235,7 @@ class TuningNLP:
             I_l = P_loads[i]
             wg = ca.exp(lwg[i])
             add(mag2(maps["L"], wg, I_l) - 1.0, 0.0, 0.0)
-            add(mag2(maps["L"], wg * BAND_ABOVE, I_l) - 1.0, -math.inf, 0.0)
+            add(mag2(maps["L"], wg * band_above, I_l) - 1.0, -math.inf, 0.0)
             re, im = value(maps["L"], wg, I_l)
             if "phase_margin_deg" in level:
                 add(re + ca.cos(level["phase_margin_deg"] * math.pi / 180.0), 0.0, math.inf)
@@ -236,7 +243,7 @@ class TuningNLP:
                 add(math.pi + ca.atan2(im, re) - wg * level["delay_margin_s"], 0.0, math.inf)
             if "bandwidth_min" in level:
                 half = 0.5 * dc_ry(Kp, Kd, wc, I_l) ** 2
-                band = level["bandwidth_min"] * BAND_REQUIREMENT
+                band = level["bandwidth_min"] * band_requirement
                 add(mag2(maps["H_ry"], band, I_l) / half - 1.0, 0.0, math.inf)
             for key, name in (("peak_ry_max_db", "H_ry"), ("peak_dy_max_db", "H_dy"),
                               ("peak_ny_max_db", "H_ny")):
