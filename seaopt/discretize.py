@@ -14,7 +14,9 @@ torque command ``u`` [N m]. Choices made here (SI units, frequencies in rad/s):
   ``pi / Ts`` (0.64 of it), and with it the Tustin image of the filtered derivative
   is exactly the backward difference ``K_d (1 - z^-1) / Ts`` one would code by hand;
   its phase lag at 1000 rad/s (7.1 deg) equals the half-sample delay every discrete
-  derivative has. With ``K_d = 0`` there is no roll-off (it would cancel).
+  derivative has. With ``K_d = 0`` there is no roll-off (it would cancel). ZOH suits it
+  badly: it keeps the step response of ``s / (1 + s / omega_d)``, which scales the
+  low-frequency derivative gain by ``a / (1 - e^-a)`` = 2.31 at ``a = omega_d Ts = 2``.
 - *Integrator.* With the DOB, ``1 - Q`` vanishes at ``s = 0``, so the controller
   has an exact pole at the origin. Its polynomials keep an exact zero constant term,
   every method maps it to ``z = 1``, and the discrete denominator is rebuilt as
@@ -34,7 +36,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -48,17 +50,8 @@ from .responses import LoopSpec
 from .systems import realise
 
 __all__ = [
-    "METHODS",
-    "CHANNELS",
-    "DEFAULT_TS",
-    "default_omega_d",
-    "check_sample_time",
-    "controller_tf",
-    "controller_response",
-    "DiscreteController",
-    "discretize",
-    "fit_discrete_tf",
-    "DiscretisationError",
+    "METHODS", "CHANNELS", "DEFAULT_TS", "default_omega_d", "check_sample_time", "controller_tf",
+    "controller_response", "DiscreteController", "discretize", "fit_discrete_tf", "DiscretisationError",
     "compare",
 ]
 
@@ -91,19 +84,13 @@ def check_sample_time(Ts: float, wc: float) -> None:
 
     Parameters
     ----------
-    Ts : float
-        Sample time [s].
-    wc : float
-        DOB cut-off [rad/s]; the Nyquist frequency ``pi / Ts`` must exceed it.
+    Ts, wc : float
+        Sample time [s] and DOB cut-off [rad/s]; the Nyquist frequency ``pi / Ts`` must exceed ``wc``.
 
     Raises
     ------
     ValidationError
         Naming ``simulation.Ts``.
-
-    Examples
-    --------
-    >>> check_sample_time(2.5e-4, 542.25)
     """
     if not _is_real_number(Ts) or not math.isfinite(Ts) or Ts <= 0:
         raise ValidationError(f"`simulation.Ts` must be a positive, finite sample time (s), got {Ts!r}")
@@ -126,6 +113,8 @@ def _check_frequency(name: str, value: Any, upper: float | None = None) -> float
 
 def _pd_polys(design: Design, omega_d: float) -> tuple[Coeffs, Coeffs]:
     """Numerator and denominator of ``C = K_p + K_d s / (1 + s / omega_d)``."""
+    if not _is_real_number(omega_d) or not omega_d > 0:  # math.inf allowed: the ideal derivative
+        raise ValidationError(f"`simulation.omega_d` must be a positive frequency (rad/s), got {omega_d!r}")
     if design.Kd == 0.0:
         return [design.Kp], [1.0]
     if math.isinf(omega_d):
@@ -148,18 +137,18 @@ def controller_tf(
 
     Parameters
     ----------
-    spec : LoopSpec
-        Loop structure (``spec.nominal`` is ``P_n``, ``spec.filt`` is ``Q``).
-    design : Design
-        Tunables ``K_p`` [-], ``K_d`` [s], ``w_c`` [rad/s].
+    spec, design : LoopSpec, Design
+        Loop structure (``spec.nominal`` is ``P_n``, ``spec.filt`` is ``Q``) and tunables
+        ``K_p`` [-], ``K_d`` [s], ``w_c`` [rad/s].
     omega_d : float
         Derivative roll-off [rad/s], > 0; ``math.inf`` for the ideal (improper) derivative.
 
     Returns
     -------
     num_r, num_y, den : numpy.ndarray
-        Coefficients, highest power first, all of length ``deg(den) + 1`` (unless improper),
-        ``den`` monic; with the DOB, ``den[-1]`` is exactly 0 (the integrator).
+        Coefficients, highest power first, padded with leading zeros to one length
+        (``deg(den) + 1`` unless improper), scaled so that ``den`` is monic; with the DOB,
+        ``den[-1]`` is exactly 0 (the integrator).
 
     Examples
     --------
@@ -184,16 +173,9 @@ def controller_tf(
 
 
 def controller_response(spec: LoopSpec, design: Design, omega: np.ndarray, omega_d: float) -> np.ndarray:
-    """Continuous controller's frequency response, shape ``(2, n_omega)``: rows ``u/r``, ``u/y_m``.
+    """Continuous controller at ``s = j omega`` [rad/s], shape ``(2, n_omega)``: ``u/r``, ``u/y_m``.
 
-    Parameters
-    ----------
-    spec, design : LoopSpec, Design
-        As in :func:`controller_tf`.
-    omega : numpy.ndarray
-        Frequencies [rad/s], > 0.
-    omega_d : float
-        Derivative roll-off [rad/s] (``math.inf``: ideal derivative).
+    ``spec``, ``design`` and the roll-off ``omega_d`` [rad/s] as in :func:`controller_tf`.
     """
     s = 1j * np.asarray(omega, dtype=float)
     num_r, num_y, den = controller_tf(spec, design, omega_d)
@@ -207,10 +189,9 @@ class DiscreteController:
 
     Parameters
     ----------
-    num : numpy.ndarray
-        Shape ``(2, n + 1)``: numerators of the ``r`` and ``y_m`` channels, ascending powers of ``z^-1``.
-    den : numpy.ndarray
-        Shape ``(n + 1,)``: common denominator, ascending powers of ``z^-1``, ``den[0] = 1``.
+    num, den : numpy.ndarray
+        Numerators of the ``r`` and ``y_m`` channels, shape ``(2, n + 1)``, and the common
+        denominator, shape ``(n + 1,)``, ``den[0] = 1``; ascending powers of ``z^-1``.
     Ts : float
         Sample time [s].
     method : str
@@ -238,10 +219,14 @@ class DiscreteController:
         return np.roots(self.den) if self.order else np.zeros(0, dtype=complex)
 
     def frequency_response(self, omega: np.ndarray) -> np.ndarray:
-        """Response at ``z = exp(j omega Ts)``, shape ``(2, n_omega)``; ``omega`` in rad/s."""
-        w = np.exp(-1j * np.asarray(omega, dtype=float) * self.Ts)  # z^-1
-        d = np.polyval(self.den[::-1], w)
-        return np.vstack([np.polyval(b[::-1], w) / d for b in self.num])
+        """Response at ``z = exp(j omega Ts)``, shape ``(2, n_omega)``; ``omega`` in rad/s.
+
+        The integrators are evaluated as the factor ``1 - z^-1 = -expm1(-j omega Ts)``: the
+        expanded denominator would lose ``log10(1 / (omega Ts))`` digits to cancellation.
+        """
+        jwT = 1j * np.asarray(omega, dtype=float) * self.Ts
+        d = _den_at(_deflate(self.den, self.integrators), self.integrators, jwT)
+        return np.vstack([np.polyval(b[::-1], np.exp(-jwT)) / d for b in self.num])
 
     @functools.cached_property
     def _matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -265,23 +250,17 @@ def _origin_roots(p: np.ndarray) -> int:
     return int(len(p) - 1 - nz[-1]) if nz.size else 0
 
 
-def _pin_integrators(den: np.ndarray, k: int) -> np.ndarray:
-    """Rebuild ``den`` (ascending ``z^-1``) as ``(1 - z^-1)^k * q`` with ``q`` from deflation.
-
-    Raises
-    ------
-    SeaoptError
-        If ``den`` has no root near ``z = 1`` to deflate.
-    """
-    return np.convolve(_deflate(den, k), _unit_roots(k))
-
-
 def _unit_roots(k: int) -> np.ndarray:
     """``(z - 1)^k`` descending in ``z``, i.e. ``(1 - z^-1)^k`` ascending in ``z^-1``."""
     out = np.ones(1)
     for _ in range(k):
         out = np.convolve(out, [1.0, -1.0])
     return out
+
+
+def _den_at(den0: np.ndarray, k: int, jwT: np.ndarray) -> np.ndarray:
+    """``(1 - z^-1)^k den0(z^-1)`` at ``z = exp(jwT)``, the integrator factor free of cancellation."""
+    return np.polyval(den0[::-1], np.exp(-jwT)) * (-np.expm1(-jwT)) ** k
 
 
 def _deflate(den: np.ndarray, k: int) -> np.ndarray:
@@ -327,34 +306,35 @@ def _matched(nums: np.ndarray, den: np.ndarray, Ts: float) -> tuple[np.ndarray, 
 
 def fit_discrete_tf(
     omega: np.ndarray, target: np.ndarray, Ts: float, order: int, *, integrators: int = 0,
-    iterations: int = _SK_ITERATIONS,
+    iterations: int = _SK_ITERATIONS, stabilise: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Least-squares discrete transfer functions with one denominator fitted to frequency responses.
+    """Least-squares discrete transfer functions with one common denominator fitted to responses.
 
-    Minimises the relative error ``sum |1 - H(z_k) / G(j omega_k)|^2`` over every channel,
-    ``z_k = exp(j omega_k Ts)``, by Levy's linearisation ``A G - B = 0`` followed by
-    Sanathanan-Koerner iterations (weights ``1 / |A_prev|``). ``integrators`` factors
-    ``(1 - z^-1)`` of ``A`` are fixed, not fitted.
+    Levy's linearisation ``A G - B = 0``, then Sanathanan-Koerner iterations (weights
+    ``1 / |A_prev G|``, so the error measured is the relative one, ``|1 - H / G|``). The
+    ``integrators`` factors ``(1 - z^-1)`` of ``A`` are fixed, not fitted. With ``stabilise``,
+    poles of an iterate outside the unit circle are reflected, ``z -> 1 / conj(z)`` (pole
+    flipping, as in vector fitting: it changes ``|A|`` on the unit circle only by a constant).
+    The numerators are finally refitted to the final denominator (a linear problem).
 
     Parameters
     ----------
-    omega : numpy.ndarray
-        Fit frequencies [rad/s], shape ``(n_omega,)``.
-    target : numpy.ndarray
-        Responses to fit, shape ``(n_channels, n_omega)``, nonzero.
+    omega, target : numpy.ndarray
+        Fit frequencies [rad/s], shape ``(n_omega,)``, and the nonzero responses ``G(j omega)``
+        to fit, shape ``(n_channels, n_omega)``.
     Ts : float
         Sample time [s].
-    order : int
-        Degree in ``z^-1`` of the denominator and of every numerator.
-    integrators : int
-        Fixed roots at ``z = 1``.
-    iterations : int
-        Maximum number of Sanathanan-Koerner iterations.
+    order, integrators, iterations : int
+        Degree in ``z^-1`` of the denominator and of every numerator; fixed roots at ``z = 1``;
+        maximum number of Sanathanan-Koerner iterations.
+    stabilise : bool
+        Reflect unstable poles into the unit circle.
 
     Returns
     -------
     num, den : numpy.ndarray
-        Shapes ``(n_channels, order + 1)`` and ``(order + 1,)``, ascending powers of ``z^-1``, ``den[0] = 1``.
+        Shapes ``(n_channels, order + 1)`` and ``(order + 1,)``, ascending powers of ``z^-1``,
+        ``den[0] = 1``.
 
     Examples
     --------
@@ -365,25 +345,38 @@ def fit_discrete_tf(
     ([[0.5, 0.2]], [1.0, -0.6])
     """
     G = np.atleast_2d(np.asarray(target, dtype=complex))
-    w = np.exp(-1j * np.asarray(omega, dtype=float) * Ts)
-    m = order - integrators
+    jwT = 1j * np.asarray(omega, dtype=float) * Ts
+    w = np.exp(-jwT)  # z^-1 on the grid
     powers = w[:, None] ** np.arange(order + 1)[None, :]  # (n_omega, order + 1)
-    F = (1.0 - w)[None, :] ** integrators * G  # known factor moved into the target
-    a = np.zeros(m)
+    F = _den_at(np.ones(1), integrators, jwT)[None, :] * G  # the fixed factor moved into the target
+    a = np.zeros(order - integrators)
     for _ in range(iterations + 1):
         a_prev = a
-        weight = 1.0 / (np.abs(np.polyval(np.r_[1.0, a][::-1], w))[None, :] * np.abs(F))
-        a, b = _levy_step(F * weight, powers, weight, m)
+        weight = 1.0 / np.abs(np.polyval(np.r_[1.0, a][::-1], w)[None, :] * F)
+        a = _levy_step(F * weight, powers, weight, len(a))
+        if stabilise and a.size:
+            roots = np.roots(np.r_[1.0, a])
+            outside = np.abs(roots) > 1.0
+            roots[outside] = 1.0 / np.conj(roots[outside])
+            a = np.real(np.poly(roots))[1:]
         if np.allclose(a, a_prev, rtol=1e-13, atol=1e-13):
             break
     den = np.convolve(np.r_[1.0, a], _unit_roots(integrators))
-    return b, den
+    scaled = powers[None, :, :] / (_den_at(np.r_[1.0, a], integrators, jwT)[None, :] * G)[:, :, None]
+    num = np.vstack([_real_lstsq(M, np.ones(len(w))) for M in scaled])  # min sum |1 - B / (A G)|^2
+    return num, den
 
 
-def _levy_step(
-    FW: np.ndarray, powers: np.ndarray, weight: np.ndarray, m: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """One weighted linear solve of ``F (1 + sum a_i z^-i) - sum b_i z^-i = 0`` for all channels."""
+def _real_lstsq(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Real ``x`` minimising ``|M x - rhs|`` for complex ``M``, ``rhs`` (columns equilibrated)."""
+    Mr, rr = np.vstack([M.real, M.imag]), np.concatenate([rhs.real, rhs.imag])
+    scale = np.linalg.norm(Mr, axis=0)
+    scale[scale == 0.0] = 1.0
+    return np.linalg.lstsq(Mr / scale, rr, rcond=None)[0] / scale
+
+
+def _levy_step(FW: np.ndarray, powers: np.ndarray, weight: np.ndarray, m: int) -> np.ndarray:
+    """Denominator coefficients from ``W (F (1 + sum a_i z^-i) - sum b_i z^-i) = 0``, all channels."""
     n_ch, n_w = FW.shape
     nb = powers.shape[1]
     M = np.zeros((n_ch * n_w, m + n_ch * nb), dtype=complex)
@@ -391,12 +384,7 @@ def _levy_step(
         rows = slice(c * n_w, (c + 1) * n_w)
         M[rows, :m] = FW[c][:, None] * powers[:, 1 : m + 1]
         M[rows, m + c * nb : m + (c + 1) * nb] = -weight[c][:, None] * powers
-    rhs = -FW.ravel()
-    Mr, rr = np.vstack([M.real, M.imag]), np.concatenate([rhs.real, rhs.imag])
-    scale = np.linalg.norm(Mr, axis=0)
-    scale[scale == 0.0] = 1.0
-    x = np.linalg.lstsq(Mr / scale, rr, rcond=None)[0] / scale
-    return x[:m], x[m:].reshape(n_ch, nb)
+    return _real_lstsq(M, -FW.ravel())[:m]
 
 
 def _least_squares(
@@ -407,7 +395,7 @@ def _least_squares(
     num, den = fit_discrete_tf(omega, controller_response(spec, design, omega, omega_d), Ts, order,
                                integrators=k)
     rest = np.roots(_deflate(den, k))
-    bad = rest[np.abs(rest) >= 1.0]
+    bad = rest[np.abs(rest) >= 1.0 - 1e-9]  # reflection cannot move a pole off the unit circle
     if bad.size:
         raise SeaoptError(
             f"least-squares fit of order {order} has unstable pole(s) at z = {np.round(bad, 6).tolist()} "
@@ -429,7 +417,7 @@ def _check_options(method: str, prewarp: Any, fit_order: Any, fit_band: Any) -> 
 
 
 def discretize(
-    spec: LoopSpec, design: Design, Ts: float = DEFAULT_TS, method: str = "least_squares", *,
+    spec: LoopSpec, design: Design, Ts: float = DEFAULT_TS, method: str = "tustin", *,
     omega_d: float | None = None, prewarp: float | None = None, fit_order: int | None = None,
     fit_band: float | None = None,
 ) -> DiscreteController:
@@ -437,21 +425,18 @@ def discretize(
 
     Parameters
     ----------
-    spec, design : LoopSpec, Design
-        The controller (:func:`controller_tf`).
-    Ts : float
-        Sample time [s], ``0 < Ts < pi / w_c``.
+    spec, design, Ts : LoopSpec, Design, float
+        The controller (:func:`controller_tf`) and the sample time [s], ``0 < Ts < pi / w_c``.
     method : str
         ``"zoh"``, ``"tustin"``, ``"tustin_prewarp"`` (exact at ``prewarp``), ``"matched"``
-        (pole-zero), ``"backward_euler"`` or ``"least_squares"`` (:func:`fit_discrete_tf`).
-    omega_d : float, optional
-        Derivative roll-off [rad/s]; default :func:`default_omega_d`.
-    prewarp : float, optional
-        Prewarp frequency of ``"tustin_prewarp"`` [rad/s], below ``pi / Ts``; default ``w_c``.
+        (pole-zero), ``"backward_euler"`` or ``"least_squares"`` (:func:`fit_discrete_tf`, on 400
+        log-spaced points over ``fit_band * [1e-4, 1]``, stable poles, the integrator fixed).
+    omega_d, prewarp, fit_band : float, optional
+        Derivative roll-off [rad/s] (default :func:`default_omega_d`); prewarp frequency
+        [rad/s] below ``pi / Ts`` (default ``w_c``); upper fit frequency [rad/s] up to
+        ``pi / Ts`` (default ``0.8 pi / Ts``).
     fit_order : int, optional
-        Order of ``"least_squares"``, >= the number of integrators; default the continuous order.
-    fit_band : float, optional
-        Upper fit frequency of ``"least_squares"`` [rad/s], ``<= pi / Ts``; default ``0.8 pi / Ts``.
+        Order of the fit, >= the number of integrators; default the continuous order.
 
     Returns
     -------
@@ -460,9 +445,9 @@ def discretize(
     Raises
     ------
     ValidationError
-        For a bad sample time, method, or option (or an option the method does not use).
+        For a bad sample time, method or option, or an option the method does not use.
     SeaoptError
-        If the least-squares fit has an unstable pole besides the integrator.
+        If the least-squares fit has a pole on the unit circle besides the integrator.
 
     Examples
     --------
@@ -475,30 +460,25 @@ def discretize(
     """
     _check_options(method, prewarp, fit_order, fit_band)
     check_sample_time(Ts, design.wc)
-    Ts = float(Ts)
-    nyquist = math.pi / Ts
+    Ts, nyquist = float(Ts), math.pi / Ts
     wd = default_omega_d(Ts) if omega_d is None else _check_frequency("omega_d", omega_d)
     num_r, num_y, den = controller_tf(spec, design, wd)
-    nums = np.vstack([num_r, num_y])
-    k = _origin_roots(den)
+    nums, k = np.vstack([num_r, num_y]), _origin_roots(den)
+    order = len(den) - 1 if fit_order is None else _check_order(fit_order, k)
+    top = nyquist * (1.0 + 1e-12)  # the band may reach pi / Ts itself
+    band = 0.8 * nyquist if fit_band is None else _check_frequency("fit_band", fit_band, top)
+    wp = design.wc if prewarp is None else _check_frequency("prewarp", prewarp, nyquist)
     if len(den) == 1:  # a static gain is its own discretisation
         num_d, den_d = nums, den
     elif method == "matched":
         num_d, den_d = _matched(nums, den, Ts)
     elif method == "least_squares":
-        order = len(den) - 1 if fit_order is None else _check_order(fit_order, k)
-        band = 0.8 * nyquist
-        if fit_band is not None:
-            band = _check_frequency("fit_band", fit_band, nyquist * (1.0 + 1e-12))
         num_d, den_d = _least_squares(spec, design, Ts, wd, order, band, k)
-    else:
-        dt = Ts
-        if method == "tustin_prewarp":
-            wp = design.wc if prewarp is None else _check_frequency("prewarp", prewarp, nyquist)
-            dt = 2.0 * math.tan(wp * Ts / 2.0) / wp  # bilinear with s = wp / tan(wp Ts / 2) (z-1)/(z+1)
+    else:  # prewarped bilinear: s = wp / tan(wp Ts / 2) (z - 1) / (z + 1), a bilinear of step dt
+        dt = 2.0 * math.tan(wp * Ts / 2.0) / wp if method == "tustin_prewarp" else Ts
         num_d, den_d = _via_scipy(nums, den, dt, _SCIPY_METHOD[method])
     num_d, den_d = num_d / den_d[0], den_d / den_d[0]
-    den_d = _pin_integrators(den_d, k)
+    den_d = np.convolve(_deflate(den_d, k), _unit_roots(k))  # the integrator exactly at z = 1
     for arr in (num_d, den_d):
         arr.setflags(write=False)
     return DiscreteController(num=num_d, den=den_d, Ts=Ts, method=method, omega_d=wd, integrators=k)
@@ -511,24 +491,18 @@ def _check_order(fit_order: Any, k: int) -> int:
     return int(fit_order)
 
 
+def _abs_stat(attr: str, fn: Callable[..., np.ndarray], doc: str) -> Any:
+    """A read-only property: ``fn(|self.attr|)`` over the frequency axis, shape ``(2,)``."""
+    return property(lambda self: fn(np.abs(getattr(self, attr)), axis=1), doc=doc)
+
+
 @dataclass(frozen=True, kw_only=True, eq=False)
 class DiscretisationError:
     """Error of one discrete controller against the continuous one, per channel (:data:`CHANNELS`).
 
-    Parameters
-    ----------
-    method : str
-        Discretisation method.
-    Ts : float
-        Sample time [s].
-    omega : numpy.ndarray
-        Frequencies [rad/s], shape ``(n_omega,)``.
-    mag_error_db : numpy.ndarray
-        ``20 log10 |H_d / H_c|`` [dB], shape ``(2, n_omega)``.
-    phase_error_deg : numpy.ndarray
-        ``angle(H_d / H_c)`` [deg] in ``(-180, 180]``, shape ``(2, n_omega)``.
-
-    The summary statistics (shape ``(2,)``) are of the *absolute* errors over the grid.
+    ``mag_error_db = 20 log10 |H_d / H_c|`` [dB] and ``phase_error_deg = angle(H_d / H_c)`` [deg]
+    in ``(-180, 180]`` have shape ``(2, n_omega)`` on the grid ``omega`` [rad/s]; the summary
+    statistics (shape ``(2,)``) are of the *absolute* errors over the grid.
     """
 
     method: str
@@ -537,35 +511,12 @@ class DiscretisationError:
     mag_error_db: np.ndarray
     phase_error_deg: np.ndarray
 
-    @property
-    def mag_mean_db(self) -> np.ndarray:
-        """Mean absolute magnitude error per channel [dB]."""
-        return np.mean(np.abs(self.mag_error_db), axis=1)
-
-    @property
-    def mag_std_db(self) -> np.ndarray:
-        """Standard deviation of the absolute magnitude error per channel [dB]."""
-        return np.std(np.abs(self.mag_error_db), axis=1)
-
-    @property
-    def mag_max_db(self) -> np.ndarray:
-        """Largest absolute magnitude error per channel [dB]."""
-        return np.max(np.abs(self.mag_error_db), axis=1)
-
-    @property
-    def phase_mean_deg(self) -> np.ndarray:
-        """Mean absolute phase error per channel [deg]."""
-        return np.mean(np.abs(self.phase_error_deg), axis=1)
-
-    @property
-    def phase_std_deg(self) -> np.ndarray:
-        """Standard deviation of the absolute phase error per channel [deg]."""
-        return np.std(np.abs(self.phase_error_deg), axis=1)
-
-    @property
-    def phase_max_deg(self) -> np.ndarray:
-        """Largest absolute phase error per channel [deg]."""
-        return np.max(np.abs(self.phase_error_deg), axis=1)
+    mag_mean_db = _abs_stat("mag_error_db", np.mean, "Mean absolute magnitude error per channel [dB].")
+    mag_std_db = _abs_stat("mag_error_db", np.std, "Std of the absolute magnitude error per channel [dB].")
+    mag_max_db = _abs_stat("mag_error_db", np.max, "Largest absolute magnitude error per channel [dB].")
+    phase_mean_deg = _abs_stat("phase_error_deg", np.mean, "Mean absolute phase error per channel [deg].")
+    phase_std_deg = _abs_stat("phase_error_deg", np.std, "Std of the absolute phase error per channel [deg].")
+    phase_max_deg = _abs_stat("phase_error_deg", np.max, "Largest absolute phase error per channel [deg].")
 
     def summary(self) -> str:
         """One line per channel: mean +- std (max) of the magnitude and phase errors."""
@@ -585,10 +536,8 @@ def compare(
 
     Parameters
     ----------
-    spec, design : LoopSpec, Design
-        The controller.
-    Ts : float
-        Sample time [s].
+    spec, design, Ts : LoopSpec, Design, float
+        The controller and the sample time [s].
     methods : sequence of str
         Methods to compare, from :data:`METHODS`.
     omega : numpy.ndarray, optional
