@@ -3,6 +3,8 @@
 from .controller import BUTTERWORTH2 as BUTTERWORTH2
 from .controller import Design as Design
 from .controller import QFilter as QFilter
+from .discretize import DiscreteController as DiscreteController
+from .discretize import discretize as discretize
 from .errors import ProblemFileError as ProblemFileError
 from .errors import SeaoptError as SeaoptError
 from .errors import ValidationError as ValidationError
@@ -29,6 +31,8 @@ __all__ = [
     "BUTTERWORTH2",
     "Design",
     "QFilter",
+    "DiscreteController",
+    "discretize",
     "ProblemFileError",
     "Evaluation",
     "evaluate",
