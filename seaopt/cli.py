@@ -80,8 +80,7 @@ def _tune(args: argparse.Namespace) -> int:
     if args.plot is not None:
         from . import plots
 
-        fig = plots.objective_landscape(problem, tuner.fit(problem) if args.mode == "rule" else
-                                        tuner._kd_of(problem), result=result)
+        fig = plots.objective_landscape(problem, tuner.kd_of(problem), result=result)
         path = plots.save(fig, Path(args.plot) / "landscape.png")
         print(f"saved {path}", file=sys.stderr)
     return 0 if result.success else 1

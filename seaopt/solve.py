@@ -23,6 +23,7 @@ from .evaluate import Evaluation, check_dict, evaluate, requirement_dict, scenar
 from .guess import GridGuess, GridPoint, grid_guess
 from .metrics import MetricGrid, peak, scenario_metrics
 from .nlp import N_REFINE, Mode, NLPStructure, RawSolve, TuningNLP
+from .poly import polyadd, polymul
 from .problem import Grid, TuningProblem
 from .requirements import Requirements
 from .responses import dc_value, frequency_response
@@ -163,8 +164,6 @@ def _backed_off(req: Requirements) -> Requirements:
 
 def _cubic_factors(spec: Any, Kp: float, Kd: float) -> tuple[float, float, float]:
     """``(omega_n, zeta, p)`` of the nominal PD cubic: the least-damped pair and the real pole."""
-    from .poly import polyadd, polymul
-
     nom = spec.nominal
     chi = np.asarray(polyadd(list(nom.den), polymul(list(nom.torque_num), [Kd, Kp])), dtype=float)
     roots = np.roots(chi)
@@ -225,7 +224,8 @@ class Tuner:
             self.builds += 1
         return self._nlps[key], built
 
-    def _kd_of(self, problem: TuningProblem) -> Any:
+    def kd_of(self, problem: TuningProblem) -> Any:
+        """``K_d`` as a function of ``K_p`` arrays: the fit (mode "rule") or the exact rule."""
         if self.mode == "rule":
             return self.fit(problem)
         nominal, zeta = problem.spec().nominal, problem.damping_ratio
@@ -257,7 +257,7 @@ class Tuner:
         """Solve ``problem``: guess, IPOPT, exact check, refine. See :func:`tune`."""
         t_build = 0.0
         rebuilt = False
-        guess = grid_guess(problem, self._kd_of(problem), guess_shape, k=starts)
+        guess = grid_guess(problem, self.kd_of(problem), guess_shape, k=starts)
         work = problem
         refine: np.ndarray | None = None
         x_starts: list[np.ndarray] | None = None
