@@ -4,7 +4,6 @@ from .controller import BUTTERWORTH2 as BUTTERWORTH2
 from .controller import Design as Design
 from .controller import QFilter as QFilter
 from .discretize import DiscreteController as DiscreteController
-from .discretize import discretize as discretize
 from .errors import ProblemFileError as ProblemFileError
 from .errors import SeaoptError as SeaoptError
 from .errors import ValidationError as ValidationError
@@ -23,6 +22,8 @@ from .requirements import Requirements as Requirements
 from .responses import MAPS as MAPS
 from .responses import LoopSpec as LoopSpec
 from .responses import frequency_response as frequency_response
+from .simulate import SimulationResult as SimulationResult
+from .simulate import SimulationSpec as SimulationSpec
 from .solve import Tuner as Tuner
 from .solve import TuneResult as TuneResult
 from .solve import tune as tune
@@ -32,7 +33,6 @@ __all__ = [
     "Design",
     "QFilter",
     "DiscreteController",
-    "discretize",
     "ProblemFileError",
     "Evaluation",
     "evaluate",
@@ -51,6 +51,8 @@ __all__ = [
     "MAPS",
     "LoopSpec",
     "frequency_response",
+    "SimulationResult",
+    "SimulationSpec",
     "Tuner",
     "TuneResult",
     "tune",
