@@ -42,6 +42,16 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("problem", help="problem file (TOML), e.g. problems/paper.toml")
     rp.add_argument("--out", required=True, metavar="DIR",
                     help="output directory (report.md, results.json, PNGs)")
+    si = sub.add_parser("simulate", help="time-domain chirp and step simulations (report section VI)")
+    si.add_argument("problem", help="problem file (TOML), e.g. problems/paper.toml")
+    si.add_argument("--kp", type=float, default=None, help="K_p [-] (default: tune the optimum)")
+    si.add_argument("--kd", type=float, default=None, help="K_d [s] (default: damping rule)")
+    si.add_argument("--wc", type=float, default=None, help="w_c [rad/s] (with --kp)")
+    si.add_argument("--duration", type=float, default=200.0, help="chirp length [s] (default 200)")
+    si.add_argument("--delay-samples", type=int, default=0, help="loop delay in samples (default 0)")
+    si.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    si.add_argument("--out", required=True, metavar="DIR",
+                    help="output directory (chirp_window.png, frf.png, simulate.json)")
     return parser
 
 
@@ -108,11 +118,97 @@ def _evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _simulate(args: argparse.Namespace) -> int:
+    import dataclasses
+    import math
+
+    from . import experiments as ex
+    from .controller import NO_DOB
+    from .errors import ValidationError
+    from .plots import save
+    from .plots import time as time_plots
+    from .simulate import SimulationSpec
+
+    def finite(obj: object) -> object:  # non-finite floats (a never-settling inf) as null in JSON
+        if isinstance(obj, float):
+            return obj if math.isfinite(obj) else None
+        if isinstance(obj, dict):
+            return {k: finite(v) for k, v in obj.items()}
+        return obj
+
+    problem = load_problem(args.problem)
+    if (args.kp is None) != (args.wc is None) or (args.kd is not None and args.kp is None):
+        raise ValidationError("give --kp and --wc together (and --kd only with them), or none to tune")
+    if not (math.isfinite(args.duration) and args.duration > 0.0):
+        raise ValidationError(f"--duration must be > 0 s, got {args.duration!r}")
+    check_writable(args.out)
+    start = time.perf_counter()
+    if args.kp is None:
+        tuned = Tuner().tune(problem)
+        design, source = tuned.design, "tuned"
+    else:
+        design, source = evaluate(problem, Kp=args.kp, Kd=args.kd, wc=args.wc, check=False).design, "given"
+    t_design = time.perf_counter() - start
+    spec = SimulationSpec(delay_samples=args.delay_samples)
+    variants = ex.comparison_designs(design, spec)
+    runs = ex.chirp_experiment(problem, variants, spec, duration=args.duration, seed=args.seed)
+    t_chirp = time.perf_counter() - start - t_design
+    load = ex.smallest_load(problem)
+    band = (ex.CHIRP_BAND_HZ[0], min(ex.CHIRP_BAND_HZ[1], 0.45 / spec.Ts))
+    out: dict[str, object] = {"problem": problem.name, "design_source": source, "load_I_l": load.I_l,
+                              "duration_s": args.duration, "delay_samples": args.delay_samples,
+                              "controllers": {}}
+    rows = []
+    base = problem.spec()
+    for name, v in variants.items():
+        sp = v.spec or spec
+        loop = base if v.filt is None else dataclasses.replace(base, filt=v.filt)
+        delay_s = sp.delay_samples * sp.Ts + sp.computation_delay_s
+        nperseg = min(runs[name].r.size, max(256, round(4.096 / sp.Ts)))
+        w, h = ex.frf_estimate(runs[name], nperseg, band_hz=band)
+        _, coh = ex.frf_coherence(runs[name], nperseg, band_hz=band)
+        mask = coh > 0.9
+        frf = ex.frf_error(w, h, loop, v.design, load, delay_s=delay_s, mask=mask) if mask.any() else None
+        st = ex.step_experiment(problem, v.design, sp, seed=args.seed, filt=v.filt)
+        entry = {"design": v.design.as_dict(), "dob": v.filt is not NO_DOB, "delay_s": delay_s,
+                 "step_reference": dataclasses.asdict(st.reference),
+                 "step_disturbance": dataclasses.asdict(st.disturbance), "frf_error": frf}
+        out["controllers"][name] = entry  # type: ignore[index]
+        rows.append((name, st, frf))
+        if name == "seaopt":
+            fig_frf = time_plots.frf_overlay(w, h, loop, v.design, load, delay_s)
+    t_rest = time.perf_counter() - start - t_design - t_chirp
+    out["timing_s"] = {"design": t_design, "chirp": t_chirp, "steps_frf": t_rest}
+    t0 = min(10.0, 0.05 * args.duration)
+    paths = [save(time_plots.time_window(runs, t0, t0 + min(0.5, 0.05 * args.duration)),
+                  Path(args.out) / "chirp_window.png"),
+             save(fig_frf, Path(args.out) / "frf.png")]
+    js = Path(args.out) / "simulate.json"
+    try:
+        js.write_text(json.dumps(finite(out), indent=2, allow_nan=False) + "\n")
+    except OSError as err:
+        raise SeaoptError(f"cannot write {js}: {err.strerror or err}") from err
+    print(f"design ({source}): Kp = {design.Kp:.4g}, Kd = {design.Kd:.4g} s, wc = {design.wc:.4g} rad/s; "
+          f"I_l = {load.I_l:g} kg m^2, chirp {args.duration:g} s")
+    print(f"{'controller':<10} {'OS [%]':>7} {'Ts2% [s]':>9} {'e_ss [Nm]':>10} {'dist pk [%]':>11} "
+          f"{'FRF dB':>7} {'FRF deg':>8}")
+    for name, st, frf in rows:
+        e_db = f"{frf['max_mag_error_db']:.2f}" if frf else "-"
+        e_deg = f"{frf['max_phase_error_deg']:.1f}" if frf else "-"
+        print(f"{name:<10} {st.reference.overshoot_pct:7.2f} {st.reference.settling_time_s:9.4f} "
+              f"{st.reference.steady_state_error:10.4f} {st.disturbance.overshoot_pct:11.2f} "
+              f"{e_db:>7} {e_deg:>8}")
+    for p in [*paths, js]:
+        print(f"saved {p}", file=sys.stderr)
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (2 for bad input, with a one-line message)."""
     args = _parser().parse_args(argv)
     try:
-        command = {"tune": _tune, "evaluate": _evaluate, "report": _report}[args.command]
+        command = {"tune": _tune, "evaluate": _evaluate, "report": _report,
+                   "simulate": _simulate}[args.command]
         return command(args)
     except SeaoptError as err:
         print(f"seaopt: error: {err}", file=sys.stderr)

@@ -18,5 +18,8 @@ from .frequency import bode_family as bode_family
 from .frequency import nyquist as nyquist
 from .landscape import objective_landscape as objective_landscape
 from .landscape import requirement_label as requirement_label
+from .time import frf_overlay as frf_overlay
+from .time import time_window as time_window
 
-__all__ = ["objective_landscape", "bode_family", "nyquist", "damping_rule", "save", "requirement_label"]
+__all__ = ["objective_landscape", "bode_family", "nyquist", "damping_rule", "save", "requirement_label",
+           "time_window", "frf_overlay"]
