@@ -1,0 +1,59 @@
+"""Smoke test: every benchmark script runs in --quick mode and writes parseable Markdown and JSON.
+
+The scripts are loaded from their files (they are scripts, not a package; nothing edits sys.path).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
+
+#: script -> files it must write
+OUTPUTS = {
+    "solvers": ("solvers.md", "solvers.json"),
+    "scaling": ("scaling.md", "scaling.json", "scaling.png"),
+    "sweep": ("sweep.md", "sweep.json", "sweep.png"),
+}
+
+
+@pytest.fixture
+def load(monkeypatch):
+    def _load(name: str):
+        spec = importlib.util.spec_from_file_location(f"benchmark_{name}", BENCHMARKS / f"{name}.py")
+        module = importlib.util.module_from_spec(spec)
+        monkeypatch.setitem(sys.modules, spec.name, module)  # dataclasses look their module up there
+        spec.loader.exec_module(module)
+        return module
+
+    return _load
+
+
+@pytest.mark.parametrize("name", list(OUTPUTS))
+def test_quick_run(name, load, tmp_path, capsys):
+    assert load(name).main(["--quick", "--out", str(tmp_path)]) == 0
+    printed = capsys.readouterr().out
+    for file in OUTPUTS[name]:
+        assert (tmp_path / file).stat().st_size > 0, file
+    md = (tmp_path / f"{name}.md").read_text()
+    assert md.startswith("## ") and "|---|" in md
+    assert md.strip() in printed  # the table printed is the table written
+    data = json.loads((tmp_path / f"{name}.json").read_text())
+    assert data["machine"]["cores"] >= 1
+    if name == "solvers":
+        solvers = {row["solver"]: row for row in data["summary"]}
+        assert solvers["ipopt-exact"]["success_rate"] == 1.0
+        assert solvers["brute-force"]["feasible_rate"] == 1.0
+    if name == "scaling":
+        assert [s["kind"] for s in data["sweeps"]] == ["points", "loads"]
+    if name == "sweep":
+        runs = data["runs"]
+        assert [len(runs[w]["points"]) for w in ("reuse-warm", "reuse-guess", "rebuild")] == [6, 6, 6]
+        assert [runs[w]["builds"] for w in ("reuse-warm", "reuse-guess", "rebuild")] == [1, 1, 6]
+        # the same NLP from the same gridded start must give the rebuild's designs
+        assert data["summary"]["reuse-guess"]["vs_rebuild"]["worse"] == 0
