@@ -26,6 +26,7 @@ __all__ = [
     "scenario_dict",
     "requirement_dict",
     "check_dict",
+    "json_number",
 ]
 
 Sense = Literal["min", "max"]
@@ -153,7 +154,7 @@ class Evaluation:
             "problem": self.problem,
             "design": self.design.as_dict(),
             "kd_source": self.kd_source,
-            "objective": _json(self.objective),
+            "objective": json_number(self.objective),
             "feasible": self.feasible,
             "scenarios": [scenario_dict(m) for m in self.scenarios],
             "requirements": [requirement_dict(r) for r in self.requirements],
@@ -165,11 +166,11 @@ def check_dict(c: CrossCheck) -> dict[str, Any]:
     """JSON-ready summary of a cross-check: verdict, worst ratio and the disagreements."""
     return {
         "agrees": c.agrees,
-        "max_discrepancy": _json(c.max_discrepancy),
+        "max_discrepancy": json_number(c.max_discrepancy),
         "comparisons": len(c.comparisons),
         "disagreements": [
-            {"metric": d.metric, "I_l": d.I_l, "seaopt": _json(d.seaopt), "control": _json(d.control),
-             "tolerance": d.tolerance}
+            {"metric": d.metric, "I_l": d.I_l, "seaopt": json_number(d.seaopt),
+             "control": json_number(d.control), "tolerance": d.tolerance}
             for d in c.disagreements
         ],
     }
@@ -182,19 +183,19 @@ def scenario_dict(m: ScenarioMetrics) -> dict[str, Any]:
         "d_l": m.d_l,
         "stable": m.stable,
         "origin_mode": m.stability.origin_mode,
-        "spectral_abscissa": _json(m.stability.spectral_abscissa),
-        "dc_gain": _json(m.dc_gain),
-        "bandwidth": _json(m.bandwidth),
-        "w0db": _json(m.w0db),
-        "phase_margin_deg": _json(m.phase_margin_deg),
-        "delay_margin_s": _json(m.delay_margin_s),
-        "gain_margin_db": _json(m.gain_margin_db),
-        "effort_nominal_db": _json(m.effort_nominal_db),
-        "effort_loaded_db": _json(m.effort_loaded_db),
-        "peak_ry_db": _json(m.peak_ry_db),
-        "peak_dy_db": _json(m.peak_dy_db),
-        "peak_ny_db": _json(m.peak_ny_db),
-        "objective": _json(m.objective),
+        "spectral_abscissa": json_number(m.stability.spectral_abscissa),
+        "dc_gain": json_number(m.dc_gain),
+        "bandwidth": json_number(m.bandwidth),
+        "w0db": json_number(m.w0db),
+        "phase_margin_deg": json_number(m.phase_margin_deg),
+        "delay_margin_s": json_number(m.delay_margin_s),
+        "gain_margin_db": json_number(m.gain_margin_db),
+        "effort_nominal_db": json_number(m.effort_nominal_db),
+        "effort_loaded_db": json_number(m.effort_loaded_db),
+        "peak_ry_db": json_number(m.peak_ry_db),
+        "peak_dy_db": json_number(m.peak_dy_db),
+        "peak_ny_db": json_number(m.peak_ny_db),
+        "objective": json_number(m.objective),
         "gain_crossovers": [
             {"omega": c.omega, "phase_margin_deg": c.pm_deg, "delay_margin_s": c.dm_s} for c in m.crossovers
         ],
@@ -206,16 +207,16 @@ def requirement_dict(r: RequirementCheck) -> dict[str, Any]:
     return {
         "name": r.name,
         "sense": r.sense,
-        "limit": _json(r.limit),
-        "value": _json(r.value),
-        "slack": _json(r.slack),
+        "limit": json_number(r.limit),
+        "value": json_number(r.value),
+        "slack": json_number(r.slack),
         "holds": r.holds,
         "unit": r.unit,
-        "per_scenario": [_json(v) for v in r.per_scenario],
+        "per_scenario": [json_number(v) for v in r.per_scenario],
     }
 
 
-def _json(x: float) -> float | str | None:
+def json_number(x: float) -> float | str | None:
     """JSON has no inf/nan: infinities become the strings "inf"/"-inf", nan becomes null."""
     if math.isnan(x):
         return None

@@ -16,7 +16,6 @@ a torque, which keeps every realisation minimal.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -322,7 +321,3 @@ def three_body_state_space(
         [[0.0, p.k_b, -p.k_b, 0.0, p.d_gl, -p.d_gl], [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]]
     )
     return A, B, C, np.zeros((2, 2))
-
-
-def _as_tuple(values: Sequence[float]) -> tuple[float, ...]:
-    return tuple(float(v) for v in values)

@@ -28,7 +28,7 @@ from typing import Any
 
 from .controller import NO_DOB, Design
 from .damping import kd_for_damping
-from .evaluate import Evaluation, evaluate, scenario_dict
+from .evaluate import Evaluation, evaluate, json_number, scenario_dict
 from .metrics import ScenarioMetrics, scenario_metrics
 from .model import log_spaced_loads, three_body_actuator
 from .problem import TuningProblem
@@ -275,17 +275,11 @@ def _json_ready(data: ReportData, figures: list[tuple[str, str]]) -> dict[str, A
                                  "controller_order": data.full_order.controller_order,
                                  "q_order": data.full_order.q_order, "q_dc": data.full_order.q_dc_gain},
         "printed_vs_computed": [
-            {"quantity": r[0], "report": _jnum(r[1]), "seaopt": _jnum(r[2]), "difference": _jnum(r[3]),
-             "reason": r[4]} for r in printed_vs_computed(data)],
+            {"quantity": r[0], "report": json_number(r[1]), "seaopt": json_number(r[2]),
+             "difference": json_number(r[3]), "reason": r[4]} for r in printed_vs_computed(data)],
         "figures": [name for name, _ in figures],
         "timings_s": data.timings,
     }
-
-
-def _jnum(x: float) -> float | str | None:
-    if math.isnan(x):
-        return None
-    return ("inf" if x > 0 else "-inf") if math.isinf(x) else float(x)
 
 
 def write_report(

@@ -17,6 +17,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from .check import cross_check
 from .controller import Design
 from .damping import DampingFit, fit_damping_rule, kd_for_damping
 from .evaluate import Evaluation, check_dict, evaluate, requirement_dict, scenario_dict
@@ -286,9 +287,9 @@ class Tuner:
             work = dataclasses.replace(work, grid=Grid(omega_min=g.omega_min, omega_max=g.omega_max,
                                                        points=2 * g.points))
             refine, x_starts = None, None
-        if check:
-            d = ev.design
-            ev = evaluate(problem, Kp=d.Kp, Kd=d.Kd, wc=d.wc, check=True)
+        if check:  # the exact metrics are already computed: only the python-control route is new
+            ev = dataclasses.replace(ev, check=cross_check(problem.spec(), ev.design, problem.loads,
+                                                           ev.scenarios))
         info = SolverInfo(
             name=f"ipopt ({self.mode})",
             return_status=raw.return_status,
