@@ -1,6 +1,8 @@
 """Smoke test: every benchmark script runs in --quick mode and writes parseable Markdown and JSON.
 
 The scripts are loaded from their files (they are scripts, not a package; nothing edits sys.path).
+Their shared helpers, ``benchmarks/_common.py``, are loaded the same way and registered as the
+module ``_common`` they import (run as scripts, Python finds it beside them).
 """
 
 from __future__ import annotations
@@ -24,12 +26,16 @@ OUTPUTS = {
 
 @pytest.fixture
 def load(monkeypatch):
-    def _load(name: str):
-        spec = importlib.util.spec_from_file_location(f"benchmark_{name}", BENCHMARKS / f"{name}.py")
+    def _module(module_name: str, path: Path):
+        spec = importlib.util.spec_from_file_location(module_name, path)
         module = importlib.util.module_from_spec(spec)
         monkeypatch.setitem(sys.modules, spec.name, module)  # dataclasses look their module up there
         spec.loader.exec_module(module)
         return module
+
+    def _load(name: str):
+        _module("_common", BENCHMARKS / "_common.py")
+        return _module(f"benchmark_{name}", BENCHMARKS / f"{name}.py")
 
     return _load
 

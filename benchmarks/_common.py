@@ -1,0 +1,70 @@
+"""Helpers shared by the benchmark scripts: machine description, JSON and Markdown output.
+
+The scripts run as ``python benchmarks/<name>.py``, so this file, beside them, is importable as
+``_common`` (Python puts a script's own folder first on its path).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import casadi
+import numpy as np
+import scipy
+
+__all__ = ["machine", "git_state", "jsonable", "md_table"]
+
+HERE = Path(__file__).resolve().parent
+
+
+def machine() -> dict[str, Any]:
+    """CPU, cores, load and library versions of this run."""
+    cpu = platform.processor() or "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "load_average": list(os.getloadavg()),
+            "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
+            "casadi": casadi.__version__, "platform": platform.platform(), "seaopt_git": git_state()}
+
+
+def git_state() -> str:
+    """Commit of the checkout, plus "+ modified: ..." for uncommitted changes under seaopt/."""
+    def git(*cmd: str) -> str:
+        done = subprocess.run(["git", "-C", str(HERE.parent), *cmd], capture_output=True, text=True,
+                              timeout=30, check=False)
+        return done.stdout if done.returncode == 0 else ""
+
+    commit = git("rev-parse", "--short", "HEAD").strip() or "unknown"
+    changed = [line[3:] for line in git("status", "--porcelain", "--", "seaopt").splitlines() if line]
+    return commit + (f" + modified: {', '.join(changed)}" if changed else "")
+
+
+def jsonable(x: Any) -> Any:
+    """Infinities as "inf"/"-inf", nan as null (seaopt's JSON convention), recursively."""
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [jsonable(v) for v in x]
+    if isinstance(x, bool | int | str) or x is None:
+        return x
+    if isinstance(x, float | np.floating):
+        v = float(x)
+        return None if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else v
+    return str(x)
+
+
+def md_table(headers: list[str], rows: list[list[Any]]) -> str:
+    """A Markdown table."""
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
