@@ -108,31 +108,21 @@ def kd_for_damping(
 def _kd_for_damping(
     nominal: Actuator, kps: np.ndarray, zeta: float, kd_max: float = 1.0, scan_points: int = 501
 ) -> np.ndarray:
-    """:func:`kd_for_damping` for every ``K_p`` in ``kps``: one batched scan, then a batched bisection."""
+    """:func:`kd_for_damping` for every ``K_p`` in ``kps``: a batched scan, then a batched bisection."""
     for k in kps:
         check_nonnegative("damping", "Kp", float(k), "-")
     check_positive("damping", "kd_max", kd_max, "s")
     if not 0.0 < zeta < 1.0:
         raise ValidationError(f"`controller.damping_ratio` must be in (0, 1), got {zeta!r}")
     grid = np.linspace(0.0, kd_max, scan_points)
-    kp_grid, kd_grid = np.meshgrid(kps, grid, indexing="ij")
-    scans = _least_damping(nominal, kp_grid, kd_grid) - zeta
-    kd = np.zeros(kps.shape)
-    a, b = np.zeros(kps.shape), np.zeros(kps.shape)
-    todo = scans[:, 0] < 0.0  # else K_d = 0 already damps enough
-    for k in np.flatnonzero(todo):
-        up = np.flatnonzero((scans[k, :-1] < 0.0) & (scans[k, 1:] >= 0.0))
-        if up.size == 0:
-            raise SeaoptError(
-                f"no K_d in [0, {kd_max}] s gives damping {zeta} at K_p = {kps[k]} (max damping "
-                f"{scans[k].max() + zeta:.3f})"
-            )
-        a[k], b[k] = grid[up[0]], grid[up[0] + 1]
+    todo = _least_damping(nominal, kps, np.zeros(kps.shape)) < zeta  # else K_d = 0 damps enough
+    a, b = _first_upcrossing(nominal, kps, grid, zeta, todo)
     # bisection of every bracket at once (one batched eigenvalue call per halving) to 1e-14 s
     while np.any(todo & (b - a > 1e-14)):
         mid = 0.5 * (a + b)
         below = _least_damping(nominal, kps, mid) < zeta
         a, b = np.where(below, mid, a), np.where(below, b, mid)
+    kd = np.zeros(kps.shape)
     kd[todo] = b[todo]
     miss = todo & (np.abs(_least_damping(nominal, kps, kd) - zeta) > 1e-6)
     if np.any(miss):
@@ -142,6 +132,41 @@ def _kd_for_damping(
             "pair changes there); no K_d attains it on this branch"
         )
     return kd
+
+
+def _first_upcrossing(
+    nominal: Actuator, kps: np.ndarray, grid: np.ndarray, zeta: float, todo: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Bracket ``[a, b]`` of the first grid interval where the damping rises through ``zeta``.
+
+    The grid is scanned in chunks and a ``K_p`` leaves the scan at its first crossing: the result is
+    that of a scan of the whole grid, but the crossings lie near ``K_d = 0`` and the rest of the
+    grid (most of the eigenvalue work) is rarely needed.
+    """
+    a, b = np.zeros(kps.shape), np.zeros(kps.shape)
+    left = np.flatnonzero(todo)
+    best = np.full(kps.shape, -np.inf)
+    chunk = 32
+    for start in range(0, grid.size - 1, chunk):
+        if left.size == 0:
+            break
+        kd = grid[start : start + chunk + 1]  # one point of overlap with the next chunk
+        kp_grid, kd_grid = np.meshgrid(kps[left], kd, indexing="ij")
+        scan = _least_damping(nominal, kp_grid, kd_grid) - zeta
+        best[left] = np.maximum(best[left], scan.max(axis=1))
+        up = (scan[:, :-1] < 0.0) & (scan[:, 1:] >= 0.0)
+        found = up.any(axis=1)
+        first = np.argmax(up, axis=1)
+        hit = left[found]
+        a[hit], b[hit] = kd[first[found]], kd[first[found] + 1]
+        left = left[~found]
+    if left.size:
+        k = int(left[0])
+        raise SeaoptError(
+            f"no K_d in [0, {grid[-1]}] s gives damping {zeta} at K_p = {kps[k]} (max damping "
+            f"{best[k] + zeta:.3f})"
+        )
+    return a, b
 
 
 @dataclass(frozen=True)
