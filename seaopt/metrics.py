@@ -6,10 +6,13 @@ point), DC values are limits (:func:`seaopt.responses.dc_value`), peaks are
 refined by a bounded scalar search around the best grid point, and stability
 comes from the roots of the closed-loop characteristic polynomial.
 
-Grid caveat: two crossings closer than one grid cell (0.5 % in frequency by
-default) can escape the bracketing. :mod:`seaopt.check` cross-checks every
-metric with python-control, whose margin routine finds all crossings as
-polynomial roots, and flags any disagreement.
+Grid caveat: two crossings within one grid cell (1.2 % in frequency by
+default) leave no sign change on the grid; :func:`crossings` refines every
+local minimum of ``|g|`` that has none and brackets the pair when one is
+there. Only a function that crosses a level and back *twice* within two grid
+cells could still escape; :mod:`seaopt.check` cross-checks every metric with
+python-control, whose margin routine finds all crossings as polynomial roots,
+and flags any disagreement.
 """
 
 from __future__ import annotations
@@ -73,22 +76,37 @@ Response = Callable[[np.ndarray], np.ndarray]
 def crossings(g: Callable[[np.ndarray], np.ndarray], omega: np.ndarray) -> list[float]:
     """Every sign change of the real function ``g`` on ``omega``, root-found in ``log omega``.
 
-    Exact zeros on grid points count once.
+    Sign changes between neighbouring grid points are bracketed directly. A pair of
+    crossings that fits between grid points (a shallow dip of ``|H|`` through a level,
+    say) leaves no sign change on the grid, so every grid point where ``|g|`` has a
+    local minimum without a sign change beside it, and where the parabola through it
+    and its neighbours comes within half of its value of zero, is refined by a bounded
+    search; if ``g`` changes sign there, both crossings are bracketed on either side
+    of that extremum. Exact zeros on grid points count once. Returned in increasing order.
     """
     values = g(omega)
-    out: list[float] = []
     logw = np.log(omega)
-    for i in range(len(omega) - 1):
-        a, b = values[i], values[i + 1]
-        if a == 0.0:
-            out.append(float(omega[i]))
-        elif a * b < 0.0:
 
-            def h(x: float) -> float:
-                return float(g(np.array([math.exp(x)]))[0])
+    def h(x: float) -> float:
+        return float(g(np.array([math.exp(x)]))[0])
 
-            out.append(math.exp(brentq(h, logw[i], logw[i + 1], xtol=1e-13, rtol=1e-13)))
-    return out
+    out = [float(w) for w in omega[values == 0.0]]
+    brackets = [(logw[i], logw[i + 1]) for i in np.flatnonzero(values[:-1] * values[1:] < 0.0)]
+    mag, sign = np.abs(values), np.sign(values)
+    hidden = ((mag[1:-1] < mag[:-2]) & (mag[1:-1] <= mag[2:])
+              & (sign[:-2] == sign[1:-1]) & (sign[1:-1] == sign[2:]) & (sign[1:-1] != 0.0))
+    for j in np.flatnonzero(hidden) + 1:
+        s = float(sign[j])
+        y0, y1, y2 = s * values[j - 1], s * values[j], s * values[j + 1]
+        curv, slope = 0.5 * (y0 + y2) - y1, 0.5 * (y2 - y0)
+        if not curv > 0.0 or y1 - slope * slope / (4.0 * curv) > 0.5 * y1:
+            continue  # the parabola through the three samples stays well clear of zero
+        res = minimize_scalar(lambda x, s=s: s * h(x), bounds=(logw[j - 1], logw[j + 1]), method="bounded",
+                              options={"xatol": 1e-12})
+        if res.fun < 0.0:  # g crosses zero and back between logw[j - 1] and logw[j + 1]
+            brackets += [(logw[j - 1], float(res.x)), (float(res.x), logw[j + 1])]
+    out += [math.exp(brentq(h, lo, hi, xtol=1e-13, rtol=1e-13)) for lo, hi in brackets]
+    return sorted(out)
 
 
 def peak(h: Response, omega: np.ndarray, dc: float) -> tuple[float, float]:

@@ -131,6 +131,27 @@ def test_crossings_and_peak_on_known_functions():
     assert peak(lambda w: 1.0 / (1.0 + 1j * w), omega, 1.0) == (1.0, 0.0)
 
 
+@pytest.mark.parametrize("depth", [1e-6, 1e-4, 2e-3])
+def test_crossings_inside_one_grid_cell_are_found(depth):
+    """A dip through the level narrower than a grid cell (no sign change on the grid) gives both roots."""
+    omega = MetricGrid().omega()
+    centre = float(np.sqrt(omega[1200] * omega[1201]))  # between two grid points
+    half_width = math.sqrt(depth)  # in log omega; 2e-3 -> 4.5 % wide, several cells
+
+    def g(w):
+        return (np.log(w / centre)) ** 2 - depth
+
+    found = crossings(g, omega)
+    assert_allclose(found, [centre * math.exp(-half_width), centre * math.exp(half_width)], rtol=1e-11)
+
+
+@pytest.mark.parametrize("clearance", [1e-6, 0.3])
+def test_dips_that_stay_clear_of_the_level_give_no_crossing(clearance):
+    omega = MetricGrid().omega()
+    centre = float(np.sqrt(omega[1200] * omega[1201]))
+    assert crossings(lambda w: (np.log(w / centre)) ** 2 + clearance, omega) == []
+
+
 def test_origin_mode_only_for_free_load():
     spec = lumped_spec()
     free = stability(spec, PREVIOUS_DESIGN, Load(I_l=0.04))
