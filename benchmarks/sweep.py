@@ -11,15 +11,18 @@ three ways:
 
 reuse-warm   ONE built TuningNLP; only ``objective.weight`` and ``requirements.effort_max_db``
              change (``dataclasses.replace``; they are CasADi parameters), each solve started from
-             the previous solution ``x`` (weights in snake order so that neighbours are close
-             problems; after a failed solve, from the first gridded start);
+             the previous solution ``x`` and its moved samples (weights in snake order so that
+             neighbours are close problems; after a failed solve, from the first gridded start);
 reuse-guess  the same NLP, each solve started from a fresh 10 x 10 gridded guess of its own
              problem (the start the rebuild uses, so the two must agree);
 rebuild      a fresh TuningNLP and a fresh gridded guess for every point (the damping fit, which
              depends on the plant only, is shared by all three ways).
 
-Totals include everything each way needs (builds, guesses, starts, solves), not the exact check
-afterwards. Every point is checked with ``seaopt.evaluate(..., check=False)``; the figure shows
+Every point is solved with :meth:`seaopt.Tuner.solve_checked`: IPOPT, then the exact metrics
+(``seaopt.evaluate(..., check=False)``), and where they find a dip or peak between the NLP's samples
+the samples move there and the same NLP re-solves (the exchange step, no rebuild). Totals include
+everything each way needs (builds, guesses, starts, solves, exact checks, exchanges); the table
+also gives the IPOPT time and the exact-check time apart. The figure shows
 ``omega_b`` against ``omega_0dB`` at the design load, one colour per effort bound, with the
 report's and the previous design evaluated the same way.
 
@@ -53,10 +56,10 @@ from _common import jsonable, machine, md_table  # benchmarks/_common.py, beside
 
 from seaopt import evaluate
 from seaopt.guess import grid_guess
-from seaopt.nlp import TuningNLP
+from seaopt.nlp import Samples, TuningNLP
 from seaopt.problem import Grid, TuningProblem, load_problem
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
-from seaopt.solve import IPOPT_STATUS, Tuner, backed_off
+from seaopt.solve import IPOPT_STATUS, CheckedSolve, Tuner
 
 HERE = Path(__file__).resolve().parent
 PROBLEMS = HERE.parent / "problems"
@@ -88,10 +91,24 @@ def order(weights: list[float], efforts: list[float]) -> list[tuple[float, float
     return out
 
 
-def _point(raw: Any, solve_s: float) -> dict[str, Any]:
+def _point(solved: CheckedSolve, wall_s: float) -> dict[str, Any]:
+    raw, ev = solved.raw, solved.evaluation
+    solve_s = sum(r.solve_s for r in solved.solves)
     return {"Kp": raw.Kp, "Kd": raw.Kd, "wc": raw.wc, "x": raw.x, "status": raw.return_status,
-            "converged": IPOPT_STATUS.get(raw.return_status) == "solved", "iterations": raw.iterations,
-            "solve_s": solve_s}
+            "converged": IPOPT_STATUS.get(raw.return_status) == "solved",
+            "iterations": sum(r.iterations for r in solved.solves), "solves": len(solved.solves),
+            "exchanges": solved.exchanges, "solve_s": solve_s, "check_s": wall_s - solve_s,
+            "feasible": ev.feasible, "violated": list(ev.violated), "objective": ev.objective,
+            "omega_b": ev.design_point.bandwidth, "omega_0db": ev.design_point.w0db,
+            "effort_nominal_db": ev.design_point.effort_nominal_db}
+
+
+def _solved(tuner: Tuner, nlp: TuningNLP, problem: TuningProblem, x0: np.ndarray,
+            samples: Samples | None = None) -> tuple[dict[str, Any], Samples | None]:
+    """Solve from ``x0``, check exactly and exchange samples where the check finds a gap."""
+    t0 = time.perf_counter()
+    solved = tuner.solve_checked(nlp, problem, [x0], samples=samples)
+    return _point(solved, time.perf_counter() - t0), solved.samples
 
 
 # ----------------------------------------------------------------------------- the two ways
@@ -103,15 +120,16 @@ def reuse(base: TuningProblem, pairs: list[tuple[float, float]], tuner: Tuner, w
     nlp = TuningNLP(first, "rule", fit)
     cold = tuner.start(nlp, first, grid_guess(first, fit, (10, 10)).best)
     x = cold
+    samples: Samples | None = None
     points = []
     for effort, weight in pairs:
         problem = variant(base, weight, effort)
         if not warm:
             x = tuner.start(nlp, problem, grid_guess(problem, fit, (10, 10)).best)
-        backed = backed_off(problem)
-        raw = nlp.solve(x, backed)
-        point = _point(raw, raw.solve_s)
-        x = raw.x if point["converged"] else cold
+        # warm: the samples moved for the previous point stay (any placement is a valid sample)
+        point, moved = _solved(tuner, nlp, problem, x, samples if warm else None)
+        x = point["x"] if point["converged"] else cold
+        samples = moved if point["converged"] else None
         points.append({"effort_db": effort, "weight": weight, **point})
     return {"total_s": time.perf_counter() - t0, "builds": 1, "build_s": nlp.build_s, "points": points}
 
@@ -128,22 +146,9 @@ def rebuild(base: TuningProblem, pairs: list[tuple[float, float]], tuner: Tuner)
         build_s.append(nlp.build_s)
         guess = grid_guess(problem, fit, (10, 10))
         x0 = tuner.start(nlp, problem, guess.best)
-        backed = backed_off(problem)
-        raw = nlp.solve(x0, backed)
-        points.append({"effort_db": effort, "weight": weight, **_point(raw, raw.solve_s)})
+        points.append({"effort_db": effort, "weight": weight, **_solved(tuner, nlp, problem, x0)[0]})
     return {"total_s": time.perf_counter() - t0, "builds": len(pairs), "build_s": sum(build_s),
             "points": points}
-
-
-def check(base: TuningProblem, run: dict[str, Any]) -> None:
-    """Exact metrics of every point of ``run`` (in place)."""
-    for pt in run["points"]:
-        ev = evaluate(variant(base, pt["weight"], pt["effort_db"]), Kp=pt["Kp"], Kd=max(pt["Kd"], 0.0),
-                      wc=pt["wc"], check=False)
-        pt.update(feasible=ev.feasible, violated=list(ev.violated), objective=ev.objective,
-                  omega_b=ev.design_point.bandwidth, omega_0db=ev.design_point.w0db,
-                  effort_nominal_db=ev.design_point.effort_nominal_db)
-        del pt["x"]
 
 
 def references(base: TuningProblem) -> list[dict[str, Any]]:
@@ -183,7 +188,10 @@ def summary(runs: dict[str, dict[str, Any]]) -> dict[str, Any]:
         pts = run["points"]
         out[name] = {
             "total_s": run["total_s"], "builds": run["builds"], "build_s": run["build_s"],
-            "solves": len(pts), "median_solve_ms": 1e3 * statistics.median(p["solve_s"] for p in pts),
+            "points": len(pts), "solves": sum(p["solves"] for p in pts),
+            "exchanges": sum(p["exchanges"] for p in pts),
+            "ipopt_total_s": sum(p["solve_s"] for p in pts), "check_total_s": sum(p["check_s"] for p in pts),
+            "median_solve_ms": 1e3 * statistics.median(p["solve_s"] for p in pts),
             "total_iterations": sum(p["iterations"] for p in pts),
             "converged": sum(p["converged"] for p in pts), "feasible": sum(p["feasible"] for p in pts),
             "rebuild_over_this": runs["rebuild"]["total_s"] / runs[name]["total_s"],
@@ -208,10 +216,13 @@ def markdown(
            "better / worse than rebuild: points where this way's design is exactly feasible and the "
            "rebuild's is not or has a higher objective (and vice versa).", ""]
     out.append(md_table(
-        ["way", "total [s]", "rebuild / this", "builds", "build total [s]", "median solve [ms]",
+        ["way", "total [s]", "rebuild / this", "builds", "build total [s]", "IPOPT total [s]",
+         "exact checks [s]", "solves (exchanges)", "median IPOPT per point [ms]",
          "iterations (sum)", "IPOPT solved", "exact-feasible", "better / worse than rebuild"],
         [[name, f"{s[name]['total_s']:.2f}", f"{s[name]['rebuild_over_this']:.1f}x", s[name]["builds"],
-          f"{s[name]['build_s']:.2f}", f"{s[name]['median_solve_ms']:.4g}", s[name]["total_iterations"],
+          f"{s[name]['build_s']:.2f}", f"{s[name]['ipopt_total_s']:.2f}", f"{s[name]['check_total_s']:.2f}",
+          f"{s[name]['solves']} ({s[name]['exchanges']})",
+          f"{s[name]['median_solve_ms']:.4g}", s[name]["total_iterations"],
           f"{s[name]['converged']}/{n}", f"{s[name]['feasible']}/{n}",
           f"{s[name]['vs_rebuild']['better']} / {s[name]['vs_rebuild']['worse']}"] for name in WAYS]))
     out.append("")
@@ -333,7 +344,8 @@ def main(argv: list[str] | None = None) -> int:
     for name in runs:
         runs[name]["total_s"] = statistics.median(totals[name])
         runs[name]["totals_s"] = totals[name]
-        check(base, runs[name])
+        for pt in runs[name]["points"]:
+            del pt["x"]
     refs = references(base)
     s = summary(runs)
     meta["total_s"] = time.perf_counter() - t_start

@@ -9,11 +9,16 @@ Bandwidth and transparency crossover of the objective
     |H_ry(0)|^2 / 2`` on a grid ``sigma`` in ``[1e-3, 0.99]`` scaled by the variable
     itself, so ``omega_b`` is the *first* crossing at every sample (likewise
     ``|H_qly| <= 1`` below ``omega_0``). ``H_ry(0)`` is the exact symbolic DC limit.
-    Exact at the solution up to crossings between band samples.
+    Exact at the solution up to crossings between band samples; the band's ratios
+    ``sigma`` are parameters (:class:`Samples`), so the exact check can move some
+    of them onto a dip it found between samples and the NLP re-solves without a
+    rebuild (:mod:`seaopt.exchange`). Band rows require ``BAND_MARGIN`` above half
+    power, so a dip the samples hold at the boundary is strictly above it.
 Minimum bandwidth
     ``|H_ry(j w)|^2 >= |H_ry(0)|^2 / 2`` for ``w`` on a grid of ``(0, omega_min]``
-    scaled by the requirement level (so the level is a parameter). Exact at the
-    samples: ``omega_b >= omega_min`` holds unless ``|H_ry|`` dips between samples.
+    scaled by the requirement level (so the level is a parameter), one band of
+    parametric ratios per scenario. Exact at the samples: ``omega_b >= omega_min``
+    holds unless ``|H_ry|`` dips between samples.
 Phase and delay margin
     one variable per scenario, the *last* gain crossover ``omega_g``:
     ``|L(j omega_g)|^2 = 1`` and ``|L(j omega_g sigma)|^2 <= 1`` for ``sigma`` in
@@ -69,7 +74,7 @@ from .poly import polyadd, polymul
 from .problem import TuningProblem
 from .responses import LoopSpec, casadi_dc_value, casadi_map
 
-__all__ = ["Mode", "NLPStructure", "TuningNLP", "RawSolve", "bands", "EFFORT_INFEASIBLE"]
+__all__ = ["Mode", "NLPStructure", "TuningNLP", "RawSolve", "Samples", "bands", "EFFORT_INFEASIBLE"]
 
 Mode = Literal["rule", "free"]
 
@@ -86,6 +91,12 @@ def bands(points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     n = max(12, points // 16)
     return np.geomspace(1e-3, 0.99, n), np.geomspace(1.01, 100.0, n), np.geomspace(1e-3, 1.0, n)
+
+
+#: relative margin of ``|H_ry|^2`` over half power that the bandwidth band rows require: where the
+#: optimum holds a dip of ``|H_ry|`` at a band sample on half power, the exact first crossing (which
+#: takes a touch of half power for a crossing) is then unambiguously beyond it
+BAND_MARGIN = 1e-6
 #: return status of a solve the exact effort bound shows infeasible before IPOPT runs
 EFFORT_INFEASIBLE = "Effort_Bound_Infeasible"
 #: parametric samples of the nominal effort bound, placed around an exact peak on refinement
@@ -119,6 +130,31 @@ class NLPStructure:
             damping=damping,  # type: ignore[arg-type]
             delay=problem.loop_delay_s,
         )
+
+
+@dataclass(frozen=True)
+class Samples:
+    """Positions of the NLP's parametric samples (``None``: the defaults, i.e. no refinement).
+
+    The exact check moves them where a sampled constraint failed between samples
+    (:mod:`seaopt.exchange`); a re-solve with new samples needs no rebuild.
+
+    Attributes
+    ----------
+    effort : ndarray or None
+        :data:`N_REFINE` frequencies [rad/s] of the nominal-effort bound (default:
+        spread over the grid).
+    first : ndarray or None
+        Ratios in (0, 1) of ``omega_b``: the first-crossing band of ``|H_ry|`` at the
+        design load (default: ``bands(points)[0]``).
+    minimum : ndarray or None
+        Shape ``(n_scenarios, n)``: ratios in (0, 1] of ``omega_min``, each scenario's
+        minimum-bandwidth band (default: ``bands(points)[2]`` for every scenario).
+    """
+
+    effort: np.ndarray | None = None
+    first: np.ndarray | None = None
+    minimum: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -259,12 +295,16 @@ class TuningNLP:
             return re, im
 
         band_below, band_above, band_requirement = bands(st.grid[2])
+        self._bands = (band_below, band_requirement)
+        P_first = ca.SX.sym("band_first", band_below.size)
+        n_min = n_s if "bandwidth_min" in level else 0
+        P_minimum = ca.SX.sym("band_minimum", band_requirement.size, n_min)
         self._bandwidth_rows: list[slice] = []
         # objective: omega_b at the design load, omega_0 of H_qly
         wb, w0 = ca.exp(lwb), ca.exp(lw0)
         half_dc2 = 0.5 * dc_ry(Kp, Kd, wc, P_design) ** 2
         add(mag2(maps["H_ry"], wb, P_design) / half_dc2 - 1.0, 0.0, 0.0)
-        add(mag2(maps["H_ry"], wb * band_below, P_design) / half_dc2 - 1.0, 0.0, math.inf)
+        add(mag2(maps["H_ry"], wb * P_first, P_design) / half_dc2 - 1.0, BAND_MARGIN, math.inf)
         add(mag2(maps["H_qly"], w0, P_design) - 1.0, 0.0, 0.0)
         add(mag2(maps["H_qly"], w0 * band_below, P_design) - 1.0, -math.inf, 0.0)
         f = P_weight / wb + (1.0 - P_weight) / w0
@@ -282,9 +322,9 @@ class TuningNLP:
                 add(math.pi + ca.atan2(im, re) - wg * level["delay_margin_s"], 0.0, math.inf)
             if "bandwidth_min" in level:  # rows freed by solve() where the load is the design load
                 half = 0.5 * dc_ry(Kp, Kd, wc, I_l) ** 2
-                band = level["bandwidth_min"] * band_requirement
+                band = level["bandwidth_min"] * P_minimum[:, i]
                 start = sum(e.numel() for e in g)
-                add(mag2(maps["H_ry"], band, I_l) / half - 1.0, 0.0, math.inf)
+                add(mag2(maps["H_ry"], band, I_l) / half - 1.0, BAND_MARGIN, math.inf)
                 self._bandwidth_rows.append(slice(start, start + band.numel()))
             for key, name in (("peak_ry_max_db", "H_ry"), ("peak_dy_max_db", "H_dy"),
                               ("peak_ny_max_db", "H_ny")):
@@ -302,7 +342,7 @@ class TuningNLP:
             add((self.spec.lam + Kp) ** 2 / bound - 1.0, -math.inf, 0.0)  # |H_ru^n(j inf)|
 
         x = ca.vertcat(Kp, lwc, lwg, lwb, lw0, *extra)
-        p = ca.vertcat(P_loads, P_design, P_weight, P_levels, P_refine)
+        p = ca.vertcat(P_loads, P_design, P_weight, P_levels, P_refine, P_first, ca.vec(P_minimum))
         self.extra_x = slice(x.numel(), x.numel())
         if builder is not None:  # appended last, so the report's layout and row slices stay put
             ext = self.extension = builder(Kp, Kd, wc)
@@ -353,27 +393,55 @@ class TuningNLP:
                 for k in range(1, 4)]
 
     # ------------------------------------------------------------------ solving
-    def parameters(self, problem: TuningProblem, refine: np.ndarray | None = None,
+    def parameters(self, problem: TuningProblem, samples: Samples | None = None,
                    extra_p: np.ndarray | None = None) -> np.ndarray:
         """Parameter vector of ``problem`` (its loads, levels and weight) for this structure.
 
-        ``refine``: :data:`N_REFINE` extra frequencies [rad/s] of the nominal-effort bound
-        (default: spread over the grid, i.e. no refinement). ``extra_p``: values of the
-        extension's parameters (required when it has any).
+        ``samples``: positions of the parametric samples (default: :meth:`default_samples`,
+        i.e. no refinement). ``extra_p``: values of the extension's parameters (required
+        when it has any).
         """
         if NLPStructure.of(problem, self.structure.mode, self.structure.damping) != self.structure:
             raise ValueError("problem has a different structure; build a new TuningNLP for it")
         active = problem.requirements.active()
         levels = [active[n] for n in self._levels]
-        if refine is None:
-            refine = np.geomspace(self.structure.grid[0], self.structure.grid[1], N_REFINE)
+        s = self.full_samples(samples)
+        assert s.effort is not None and s.first is not None and s.minimum is not None  # filled in
+        minimum = s.minimum if "bandwidth_min" in self._levels else s.minimum[:0]
         return np.concatenate([
             [ld.I_l for ld in problem.loads],
             [problem.objective.design_load.I_l, problem.objective.weight],
             levels,
-            np.asarray(refine, dtype=float),
+            s.effort,
+            s.first,
+            minimum.ravel(),  # row-major (scenario, sample) = CasADi's column-major (sample, scenario)
             self._extra_p(extra_p),
         ])
+
+    def default_samples(self) -> Samples:
+        """The samples of an unrefined NLP (the bands of :func:`bands`, effort samples over the grid)."""
+        first, minimum = self._bands
+        return Samples(
+            effort=np.geomspace(self.structure.grid[0], self.structure.grid[1], N_REFINE),
+            first=first.copy(),
+            minimum=np.tile(minimum, (self._n_s, 1)),
+        )
+
+    def full_samples(self, samples: Samples | None) -> Samples:
+        """``samples`` with the defaults filled in, checked against this NLP's shapes."""
+        default = self.default_samples()
+        if samples is None:
+            return default
+        out = {}
+        for name, upper in (("effort", math.inf), ("first", 1.0), ("minimum", 1.0)):
+            given, base = getattr(samples, name), getattr(default, name)
+            value = base if given is None else np.asarray(given, dtype=float)
+            if value.shape != base.shape:
+                raise ValueError(f"`samples.{name}` must have shape {base.shape}, got {value.shape}")
+            if not np.all((value > 0.0) & (value <= upper)):
+                raise ValueError(f"`samples.{name}` must lie in (0, {upper:g}], got {value}")
+            out[name] = value
+        return Samples(**out)
 
     def _extra_p(self, extra_p: np.ndarray | None) -> np.ndarray:
         n = 0 if self.extension is None else self.extension.p.numel()
@@ -456,19 +524,20 @@ class TuningNLP:
             raise ValueError(f"`extra_x0` must have {ext.x.numel()} entries, got {x0.size}")
         return np.concatenate([x, x0])
 
-    def solve(self, x0: np.ndarray, problem: TuningProblem, refine: np.ndarray | None = None,
+    def solve(self, x0: np.ndarray, problem: TuningProblem, samples: Samples | None = None,
               extra_p: np.ndarray | None = None) -> RawSolve:
         """Solve from ``x0`` with the parameters and bounds of ``problem`` (no rebuild).
 
-        ``x0`` includes the extension's variables (:meth:`start`); ``extra_p`` holds the
-        values of its parameters (see :meth:`parameters`).
+        ``x0`` includes the extension's variables (:meth:`start`); ``samples`` places the
+        parametric samples and ``extra_p`` holds the values of the extension's parameters
+        (see :meth:`parameters`).
         """
         t0 = time.perf_counter()
         lbx, ubx = self.bounds(problem)
         x0 = np.clip(x0, lbx, ubx)
         if self.effort_infeasible(problem):
             return self._effort_infeasible(x0, time.perf_counter() - t0)
-        p = self.parameters(problem, refine, extra_p)
+        p = self.parameters(problem, samples, extra_p)
         lbg = self.constraint_bounds(problem)[0]
         sol = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=self._ubg)
         elapsed = time.perf_counter() - t0

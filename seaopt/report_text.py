@@ -108,7 +108,7 @@ def tune_text(result: TuneResult, comparison: Sequence[tuple[str, Evaluation]]) 
         f"problem {result.problem}: {result.status.upper()} - {result.message}",
         f"solver {s.name}: {s.return_status} after {s.iterations} iterations; "
         f"build {s.build_s:.3f} s, solve {s.solve_s:.3f} s ({s.solves} solve(s), {s.refinements} "
-        "grid refinement(s))",
+        "refinement(s) after the exact check)",
         f"initial guess (10 x 10 grid, {'feasible' if result.guess_feasible else 'NO feasible point'}): "
         f"Kp = {g.Kp:.4g}, Kd = {g.Kd:.4g} s, wc = {g.wc:.4g} rad/s, objective {g.objective:.4g}",
         "sampled vs exact: " + ", ".join(f"{k} {a:.6g} / {b:.6g}" for k, (a, b) in result.sampled.items())

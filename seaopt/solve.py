@@ -21,15 +21,16 @@ from .check import cross_check
 from .controller import Design
 from .damping import DampingFit, fit_damping_rule, kd_for_damping
 from .evaluate import Evaluation, check_dict, evaluate, requirement_dict, scenario_dict
+from .exchange import refined
 from .guess import GridGuess, GridPoint, grid_guess
-from .metrics import MetricGrid, peak, scenario_metrics
-from .nlp import EFFORT_INFEASIBLE, N_REFINE, Mode, NLPStructure, RawSolve, TuningNLP
+from .metrics import scenario_metrics
+from .nlp import EFFORT_INFEASIBLE, Mode, NLPStructure, RawSolve, Samples, TuningNLP
 from .poly import polyadd, polymul
 from .problem import Grid, TuningProblem
 from .requirements import Requirements
-from .responses import dc_value, frequency_response
 
-__all__ = ["Status", "IPOPT_STATUS", "SolverInfo", "TuneResult", "Tuner", "tune", "backed_off"]
+__all__ = ["Status", "IPOPT_STATUS", "SolverInfo", "TuneResult", "CheckedSolve", "Tuner", "tune",
+           "backed_off"]
 
 Status = Literal["optimal", "infeasible", "solver_failure", "check_failed"]
 
@@ -63,7 +64,11 @@ AGREEMENT_RTOL = 1e-3
 
 @dataclass(frozen=True)
 class SolverInfo:
-    """What the NLP solver did: name, raw status, iterations and times [s]."""
+    """What the NLP solver did: name, raw status, iterations and times [s].
+
+    ``refinements`` counts the re-solves the exact check asked for: samples moved onto a
+    peak or dip it found between them (no rebuild), or a grid twice as fine (a rebuild).
+    """
 
     name: str
     return_status: str
@@ -184,6 +189,31 @@ def _cubic_factors(spec: Any, Kp: float, Kd: float) -> tuple[float, float, float
     return wn, float(-(pair[0] + pair[1]).real / (2.0 * wn)), float(-real.real)
 
 
+@dataclass(frozen=True)
+class CheckedSolve:
+    """Solves of one built NLP until the exact check had nothing left to move (:meth:`Tuner.solve_checked`).
+
+    Attributes
+    ----------
+    raw : RawSolve
+        The last solve (the best of its starts).
+    evaluation : Evaluation
+        Exact metrics of its design (no python-control cross-check).
+    solves : tuple of RawSolve
+        Every solve made, in order.
+    samples : Samples or None
+        Where the parametric samples ended (``None``: never moved).
+    exchanges : int
+        Re-solves with moved samples.
+    """
+
+    raw: RawSolve
+    evaluation: Evaluation
+    solves: tuple[RawSolve, ...]
+    samples: Samples | None
+    exchanges: int
+
+
 class Tuner:
     """Builds each NLP once per structure and re-solves it with new parameters.
 
@@ -257,13 +287,40 @@ class Tuner:
         cubic = _cubic_factors(spec, p.Kp, p.Kd) if self.mode == "free" else None
         return nlp.start(p.Kp, p.Kd, p.wc, omega_g, wb, w0, cubic)
 
+    def solve_checked(
+        self, nlp: TuningNLP, problem: TuningProblem, starts: list[np.ndarray], *, max_exchanges: int = 4,
+        samples: Samples | None = None,
+    ) -> CheckedSolve:
+        """Solve ``problem`` on the built ``nlp`` from each of ``starts``, then exchange samples.
+
+        The best solve is checked with the exact metrics; where they find a peak or dip
+        between the NLP's samples (:func:`seaopt.exchange.refined`), samples move there (a
+        parameter change, no rebuild) and the NLP re-solves from the last solution, up to
+        ``max_exchanges`` times. No python-control cross-check (see :meth:`tune`).
+        """
+        backed = backed_off(problem)
+        solves: list[RawSolve] = []
+        for exchanges in range(max_exchanges + 1):  # noqa: B007 - reported after the loop
+            step = [nlp.solve(x0, backed, samples) for x0 in starts]
+            solves += step
+            evals = [evaluate(problem, Kp=r.Kp, Kd=max(r.Kd, 0.0), wc=r.wc, check=False) for r in step]
+            best = _pick(step, evals)
+            raw, ev = step[best], evals[best]
+            solved = IPOPT_STATUS.get(raw.return_status) == "solved"
+            moved = refined(nlp, problem, raw, ev, samples) if solved else None
+            if moved is None:
+                break
+            samples, starts = moved, [raw.x]
+        return CheckedSolve(raw=raw, evaluation=ev, solves=tuple(solves), samples=samples,
+                            exchanges=exchanges)
+
     def tune(
         self,
         problem: TuningProblem,
         *,
         guess_shape: tuple[int, int] = (10, 10),
         starts: int = 1,
-        max_refinements: int = 2,
+        max_refinements: int = 4,
         check: bool = True,
     ) -> TuneResult:
         """Solve ``problem``: guess, IPOPT, exact check, refine. See :func:`tune`."""
@@ -271,33 +328,26 @@ class Tuner:
         rebuilt = False
         guess = grid_guess(problem, self.kd_of(problem), guess_shape, k=starts)
         work = problem
-        refine: np.ndarray | None = None
-        x_starts: list[np.ndarray] | None = None
         raws: list[RawSolve] = []
-        for refinement in range(max_refinements + 1):  # noqa: B007 - reported after the loop
+        refinements = 0
+        while True:
             nlp, built = self.nlp(work)
             rebuilt |= built
             t_build += nlp.build_s if built else 0.0
-            backed = backed_off(work)
-            starts_x = x_starts or [self.start(nlp, work, p) for p in guess.starts]
-            step = [nlp.solve(x0, backed, refine) for x0 in starts_x]
-            raws += step
-            evals = [evaluate(problem, Kp=r.Kp, Kd=max(r.Kd, 0.0), wc=r.wc, check=False) for r in step]
-            best = _pick(step, evals)
-            raw, ev = step[best], evals[best]
-            if not (IPOPT_STATUS.get(raw.return_status) == "solved" and not ev.feasible):
+            solved = self.solve_checked(nlp, work, [self.start(nlp, work, p) for p in guess.starts],
+                                        max_exchanges=max_refinements - refinements)
+            raws += solved.solves
+            refinements += solved.exchanges
+            raw, ev = solved.raw, solved.evaluation
+            if (IPOPT_STATUS.get(raw.return_status) != "solved" or ev.feasible
+                    or refinements >= max_refinements):
                 break
-            # IPOPT met the sampled constraints but the exact check did not
-            if set(ev.violated) == {"effort_max_db"} and work.requirements.effort_map == "nominal":
-                # the nominal effort peaks between grid points: sample around the exact peak (a
-                # parameter of the built NLP, no rebuild) and re-solve from the last solution
-                refine = _effort_peak(problem, ev.design) * np.geomspace(0.97, 1.03, N_REFINE)
-                x_starts = [raw.x]
-                continue
-            g = work.grid  # otherwise refine the whole grid (a new structure: one more build)
+            # nothing left to move, still infeasible: refine the whole grid (a new structure, one
+            # more build)
+            g = work.grid
             work = dataclasses.replace(work, grid=Grid(omega_min=g.omega_min, omega_max=g.omega_max,
                                                        points=2 * g.points))
-            refine, x_starts = None, None
+            refinements += 1
         if check:  # the exact metrics are already computed: only the python-control route is new
             ev = dataclasses.replace(ev, check=cross_check(problem.spec(), ev.design, problem.loads,
                                                            ev.scenarios))
@@ -309,19 +359,10 @@ class Tuner:
             build_s=t_build,
             solve_s=sum(r.solve_s for r in raws),
             solves=len(raws),
-            refinements=refinement,
+            refinements=refinements,
             rebuilt=rebuilt,
         )
         return _result(problem, self.mode, raw, ev, info, guess)
-
-
-def _effort_peak(problem: TuningProblem, design: Design) -> float:
-    """Frequency [rad/s] of the exact peak of the nominal effort map."""
-    spec = problem.spec()
-    omega = MetricGrid().omega()
-    _, where = peak(lambda w: frequency_response(spec, "H_ru", design, w, None), omega,
-                    dc_value(spec, "H_ru", design, None))
-    return where if where > 0.0 else float(omega[-1])
 
 
 def _pick(raws: list[RawSolve], evals: list[Evaluation]) -> int:
@@ -381,7 +422,7 @@ def tune(problem: TuningProblem, *, mode: Mode = "rule", **kwargs: Any) -> TuneR
         ``Kd`` from the damping-rule fit (``x = [K_p, w_c]``), or free
         (``x = [K_p, K_d, w_c]`` with least damping ``>= zeta`` as a constraint).
     **kwargs
-        ``guess_shape`` (10, 10), ``starts`` (1), ``max_refinements`` (2), ``check`` (True):
+        ``guess_shape`` (10, 10), ``starts`` (1), ``max_refinements`` (4), ``check`` (True):
         see :meth:`Tuner.tune`.
 
     Returns

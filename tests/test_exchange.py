@@ -1,0 +1,141 @@
+"""The exchange step: the exact check moves the NLP's samples onto a dip it found between them.
+
+The cases are the report's problem with the nominal effort bounded at 9 dB: ``K_p`` is then capped
+at 1.82 and only a DOB cut-off near 11.5 rad/s meets the delay margin, where ``|H_ry|`` has a
+shallow dip whose bottom the optimum holds at half power, between two of the 12 band samples.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from seaopt.evaluate import evaluate
+from seaopt.exchange import dip_bottom, refined
+from seaopt.guess import grid_guess
+from seaopt.metrics import crossings
+from seaopt.model import Load
+from seaopt.nlp import BAND_MARGIN, Samples
+from seaopt.problem import load_problem
+from seaopt.references import REPORT_DESIGN
+from seaopt.responses import dc_value, frequency_response
+from seaopt.solve import Tuner, backed_off
+
+
+def _variant(paper_path, loads=(0.04,), design_load=0.04):
+    base = load_problem(paper_path)
+    return dataclasses.replace(
+        base, loads=tuple(Load(I_l=x) for x in loads),
+        objective=dataclasses.replace(base.objective, design_load=Load(I_l=design_load)),
+        requirements=dataclasses.replace(base.requirements, effort_max_db=9.0))
+
+
+def _first_solve(problem):
+    tuner = Tuner()
+    nlp, _ = tuner.nlp(problem)
+    x0 = tuner.start(nlp, problem, grid_guess(problem, tuner.kd_of(problem)).starts[0])
+    raw = nlp.solve(x0, backed_off(problem))
+    return nlp, raw, evaluate(problem, Kp=raw.Kp, Kd=raw.Kd, wc=raw.wc, check=False)
+
+
+def _half_power_excess(problem, design, load, omega):
+    spec = problem.spec()
+    dc = abs(dc_value(spec, "H_ry", design, load))
+    return np.abs(frequency_response(spec, "H_ry", design, np.atleast_1d(omega), load)) ** 2 / (0.5 * dc * dc) - 1.0
+
+
+@pytest.fixture(scope="module")
+def single(paper_path):
+    problem = _variant(paper_path)
+    return (problem, *_first_solve(problem))
+
+
+def test_raw_solve_holds_a_dip_between_band_samples(single):
+    problem, nlp, raw, ev = single
+    assert raw.return_status == "Solve_Succeeded"
+    # the NLP's first crossing is hundreds of rad/s, the exact one is inside the dip
+    assert raw.omega_b > 500.0 and ev.design_point.bandwidth < 12.0
+    assert ev.violated == ("bandwidth_min",)
+    # every band sample holds the margin (the NLP is right at its samples)
+    samples = nlp.default_samples().first * raw.omega_b
+    assert np.all(_half_power_excess(problem, ev.design, problem.loads[0], samples) >= BAND_MARGIN - 1e-7)  # IPOPT tolerance
+
+
+def test_dip_bottom_is_the_minimum_between_the_two_crossings(single):
+    problem, _, raw, ev = single
+    load = problem.loads[0]
+    bottom = dip_bottom(problem.spec(), ev.design, load, raw.omega_b)
+    assert bottom is not None
+    down, up = crossings(lambda w: _half_power_excess(problem, ev.design, load, w), np.geomspace(1.0, 40.0, 4001))
+    assert down < bottom < up
+    around = _half_power_excess(problem, ev.design, load, bottom * np.array([1 - 1e-4, 1.0, 1 + 1e-4]))
+    assert around[1] < 0.0 and around[1] <= around.min()
+
+
+def test_no_dip_below_a_plain_first_crossing(paper_path):
+    problem = load_problem(paper_path)
+    ev = evaluate(problem, Kp=REPORT_DESIGN.Kp, Kd=REPORT_DESIGN.Kd, wc=REPORT_DESIGN.wc, check=False)
+    assert dip_bottom(problem.spec(), REPORT_DESIGN, problem.loads[0], ev.design_point.bandwidth * 0.999) is None
+
+
+def test_refined_moves_first_band_samples_onto_the_dip(single):
+    problem, nlp, raw, ev = single
+    new = refined(nlp, problem, raw, ev)
+    default = nlp.default_samples()
+    assert new is not None
+    assert_allclose(new.effort, default.effort, rtol=0)  # nothing about the effort was found
+    assert_allclose(new.minimum, default.minimum, rtol=0)
+    assert new.first.shape == default.first.shape and np.all(np.diff(new.first) >= 0.0)
+    bottom = dip_bottom(problem.spec(), ev.design, problem.loads[0], raw.omega_b)
+    assert np.min(np.abs(np.log(new.first * raw.omega_b / bottom))) < 1e-12
+
+
+def test_refined_is_none_when_the_exact_check_finds_nothing(paper_path):
+    problem = load_problem(paper_path)
+    nlp, raw, ev = _first_solve(problem)
+    assert ev.feasible
+    assert refined(nlp, problem, raw, ev) is None
+
+
+@pytest.mark.parametrize(("loads", "design_load", "moved"), [
+    ((0.04,), 0.04, "first"),
+    ((0.04, 0.2), 0.2, "minimum"),  # the dip is at a load other than the design load
+    ((0.01, 0.04), 0.01, "first"),
+])
+def test_tune_exchanges_samples_without_rebuilding(paper_path, loads, design_load, moved):
+    problem = _variant(paper_path, loads, design_load)
+    nlp, raw, ev = _first_solve(problem)
+    assert not ev.feasible
+    new = refined(nlp, problem, raw, ev)
+    default = nlp.default_samples()
+    assert not np.array_equal(getattr(new, moved), getattr(default, moved))
+    tuner = Tuner()
+    result = tuner.tune(problem)
+    assert result.status == "optimal", result.message
+    assert tuner.builds == 1 and result.solver.refinements >= 1
+    assert result.evaluation.check is not None and result.evaluation.check.agrees
+    level = problem.requirements.bandwidth_min
+    assert all(m.bandwidth >= level for m in result.evaluation.scenarios)
+    # the dip now stays above half power (strictly: the band rows keep BAND_MARGIN at their samples)
+    for load in problem.loads:
+        bottom = dip_bottom(problem.spec(), result.design, load, level)
+        assert bottom is None or _half_power_excess(problem, result.design, load, bottom)[0] > 0.0
+
+
+def test_samples_are_checked_against_the_nlp(single):
+    _, nlp, _, _ = single
+    d = nlp.default_samples()
+    with pytest.raises(ValueError, match="`samples.first` must have shape"):
+        nlp.full_samples(Samples(first=d.first[:-1]))
+    with pytest.raises(ValueError, match=r"`samples.first` must lie in \(0, 1\]"):
+        nlp.full_samples(Samples(first=np.where(np.arange(d.first.size) == 0, 1.5, d.first)))
+    with pytest.raises(ValueError, match="`samples.effort` must lie in"):
+        nlp.full_samples(Samples(effort=-d.effort))
+    filled = nlp.full_samples(Samples(first=d.first * 0.5))
+    assert_allclose(filled.effort, d.effort, rtol=0)
+    assert_allclose(filled.first, d.first * 0.5, rtol=0)
+    assert math.isclose(float(filled.minimum.max()), 1.0)
