@@ -21,6 +21,7 @@ OUTPUTS = {
     "solvers": ("solvers.md", "solvers.json"),
     "scaling": ("scaling.md", "scaling.json", "scaling.png"),
     "sweep": ("sweep.md", "sweep.json", "sweep.png"),
+    "cli": ("cli.md", "cli.json"),
 }
 
 
@@ -63,3 +64,10 @@ def test_quick_run(name, load, tmp_path, capsys):
         assert [runs[w]["builds"] for w in ("reuse-warm", "reuse-guess", "rebuild")] == [1, 1, 6]
         # the same NLP from the same gridded start must give the rebuild's designs
         assert data["summary"]["reuse-guess"]["vs_rebuild"]["worse"] == 0
+    if name == "cli":
+        runs = data["runs"]
+        assert {"interpreter", "import control", "seaopt tune", "damping fit",
+                "python-control cross-check"} <= set(runs)
+        assert all(len(v) == 1 and v[0] > 0.0 for v in runs.values())
+        # the CLI pays the python-control import, so it cannot be faster than that import alone
+        assert data["summary"]["cli_median_s"] > runs["import python-control"][0]

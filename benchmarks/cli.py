@@ -1,0 +1,185 @@
+"""Wall time of the CLI ``seaopt tune problems/paper.toml``, from process start to exit, by phase.
+
+Usage::
+
+    python benchmarks/cli.py [--quick] [--repeats 5] [--problem problems/paper.toml]
+                             [--out benchmarks/results]
+
+Every measurement is a fresh Python process (imports are what a user pays each time):
+
+- ``interpreter``: ``python -c pass``, start and exit of the interpreter alone;
+- ``import control``: ``python -c "import control"``, the floor that the python-control
+  cross-check puts under any CLI that runs it;
+- ``seaopt tune``: the whole CLI as a user runs it, the installed ``seaopt`` script where there
+  is one beside this Python, else ``python -m seaopt.cli``;
+- phases: one more process that imports, then runs the steps of :meth:`seaopt.Tuner.tune` one by
+  one under timers (imports in the order the CLI pays them, the damping fit, the gridded guess, the
+  NLP build, the start and IPOPT solve, the exact metrics and the python-control cross-check).
+
+The table gives the median, minimum and maximum over ``--repeats`` runs of each; the phases do not
+include interpreter start and exit, which ``interpreter`` measures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+DEFAULT_OUT = HERE / "results"
+DEFAULT_PROBLEM = HERE.parent / "problems" / "paper.toml"
+TARGET_S = 2.0  # the benchmark issue's target for the whole CLI, imports included
+
+
+def phases(problem_path: str) -> dict[str, float]:
+    """Seconds of each step of one tuning, imports first, in a process that has imported nothing."""
+    out: dict[str, float] = {}
+    t = time.perf_counter()
+
+    def lap(name: str) -> None:
+        nonlocal t
+        now = time.perf_counter()
+        out[name] = now - t
+        t = now
+
+    import casadi  # noqa: F401
+    import numpy  # noqa: F401
+
+    lap("import numpy + casadi")
+    import control  # noqa: F401
+
+    lap("import python-control")
+    from seaopt import evaluate, load_problem
+    from seaopt.check import cross_check
+    from seaopt.cli import main  # noqa: F401  (what the CLI imports besides)
+    from seaopt.guess import grid_guess
+    from seaopt.solve import Tuner, backed_off
+
+    lap("import seaopt (rest)")
+    problem = load_problem(problem_path)
+    tuner = Tuner()
+    lap("load problem")
+    tuner.fit(problem)
+    lap("damping fit")
+    guess = grid_guess(problem, tuner.kd_of(problem))
+    lap("gridded guess")
+    nlp, _ = tuner.nlp(problem)
+    lap("build NLP (first nlpsol loads IPOPT)")
+    raw = nlp.solve(tuner.start(nlp, problem, guess.starts[0]), backed_off(problem))
+    lap("start + IPOPT solve")
+    ev = evaluate(problem, Kp=raw.Kp, Kd=raw.Kd, wc=raw.wc, check=False)
+    lap("exact metrics")
+    agrees = cross_check(problem.spec(), ev.design, problem.loads, ev.scenarios).agrees
+    lap("python-control cross-check")
+    if not (ev.feasible and agrees):
+        raise RuntimeError(f"the timed tuning of {problem_path} is not a checked feasible design")
+    return out
+
+
+def wall(cmd: list[str]) -> float:
+    """Wall time [s] of one run of ``cmd``, which must succeed."""
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, timeout=300)
+    return time.perf_counter() - t0
+
+
+def cli_command(problem: str) -> list[str]:
+    """``seaopt tune PROBLEM`` with the script installed beside this Python, else ``-m``."""
+    script = shutil.which("seaopt", path=str(Path(sys.executable).parent))
+    return [script, "tune", problem] if script else [sys.executable, "-m", "seaopt.cli", "tune", problem]
+
+
+def measure(problem: str, repeats: int) -> dict[str, list[float]]:
+    """Every measurement ``repeats`` times, interleaved so that a slow spell hits all alike."""
+    runs: dict[str, list[float]] = {}
+    child = [sys.executable, str(Path(__file__).resolve()), "--child", problem]
+    for _ in range(repeats):
+        runs.setdefault("interpreter", []).append(wall([sys.executable, "-c", "pass"]))
+        runs.setdefault("import control", []).append(wall([sys.executable, "-c", "import control"]))
+        runs.setdefault("seaopt tune", []).append(wall(cli_command(problem)))
+        done = subprocess.run(child, check=True, capture_output=True, text=True, timeout=300)
+        for name, seconds in json.loads(done.stdout).items():
+            runs.setdefault(name, []).append(seconds)
+    return runs
+
+
+def summary(runs: dict[str, list[float]]) -> dict[str, Any]:
+    """Medians, the floor python-control puts under the CLI, and the target's verdict."""
+    med = {name: statistics.median(v) for name, v in runs.items()}
+    cli, floor = med["seaopt tune"], med["import control"]
+    return {
+        "cli_median_s": cli,
+        "import_control_median_s": floor,
+        "cli_without_control_import_s": cli - med["import python-control"],
+        "target_s": TARGET_S,
+        "target_met": cli <= TARGET_S,
+        "target_reachable_with_python_control": floor < TARGET_S,
+    }
+
+
+def markdown(runs: dict[str, list[float]], meta: dict[str, Any]) -> str:
+    from _common import md_table  # benchmarks/_common.py, beside this script
+
+    s = meta["summary"]
+    rows = [[name, f"{statistics.median(v):.3f}", f"{min(v):.3f}", f"{max(v):.3f}"]
+            for name, v in runs.items()]
+    m = meta["machine"]
+    lines = [
+        f"## CLI wall time: `seaopt tune {meta['problem']}`",
+        "",
+        f"Machine: {m['cpu']}, {m['cores']} cores, load average {m['load_average'][0]:.2f} at the start; "
+        f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, casadi {m['casadi']}, "
+        f"control {meta['control']}; seaopt {m['seaopt_git']}. {meta['repeats']} fresh processes each.",
+        "",
+        md_table(["measurement", "median [s]", "min [s]", "max [s]"], rows),
+        "",
+        f"- Whole CLI: {s['cli_median_s']:.2f} s median against the target of {s['target_s']:.0f} s: "
+        f"{'met' if s['target_met'] else 'NOT met'}.",
+        f"- `python -c \"import control\"` alone: {s['import_control_median_s']:.2f} s, "
+        + ("below the target." if s["target_reachable_with_python_control"] else
+           "above the target by itself: no CLI that runs the python-control cross-check can meet it "
+           "on this machine."),
+        f"- The CLI less its python-control import: {s['cli_without_control_import_s']:.2f} s.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="1 repeat")
+    parser.add_argument("--repeats", type=int, default=5, help="fresh processes per measurement")
+    parser.add_argument("--problem", default=str(DEFAULT_PROBLEM), help="problem file to tune")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output directory")
+    parser.add_argument("--child", help=argparse.SUPPRESS)  # PROBLEM: print the phases as JSON
+    args = parser.parse_args(argv)
+    if args.child:
+        print(json.dumps(phases(args.child)))
+        return 0
+    from _common import jsonable, machine
+
+    from seaopt.problem import load_problem
+
+    load_problem(args.problem)  # a bad file fails here, in one line, not in a child's traceback
+    repeats = 1 if args.quick else args.repeats
+    runs = measure(args.problem, repeats)
+    import control
+
+    meta: dict[str, Any] = {"machine": machine(), "control": control.__version__, "repeats": repeats,
+                            "problem": Path(args.problem).name, "summary": summary(runs)}
+    text = markdown(runs, meta)
+    print(text)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "cli.md").write_text(text)
+    (args.out / "cli.json").write_text(json.dumps(jsonable({**meta, "runs": runs}), indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
