@@ -10,7 +10,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from .errors import SeaoptError
-from .evaluate import evaluate
+from .evaluate import evaluate, json_ready
 from .problem import load_problem
 from .references import PREVIOUS_DESIGN, REPORT_DESIGN
 from .report_text import evaluation_text, tune_text
@@ -151,13 +151,6 @@ def _simulate(args: argparse.Namespace) -> int:
     from .plots import time as time_plots
     from .simulate import SimulationSpec
 
-    def finite(obj: object) -> object:  # non-finite floats (a never-settling inf) as null in JSON
-        if isinstance(obj, float):
-            return obj if math.isfinite(obj) else None
-        if isinstance(obj, dict):
-            return {k: finite(v) for k, v in obj.items()}
-        return obj
-
     problem = load_problem(args.problem)
     if (args.kp is None) != (args.wc is None) or (args.kd is not None and args.kp is None):
         raise ValidationError("give --kp and --wc together (and --kd only with them), or none to tune")
@@ -207,7 +200,7 @@ def _simulate(args: argparse.Namespace) -> int:
              save(fig_frf, Path(args.out) / "frf.png")]
     js = Path(args.out) / "simulate.json"
     try:
-        js.write_text(json.dumps(finite(out), indent=2, allow_nan=False) + "\n")
+        js.write_text(json.dumps(json_ready(out), indent=2, allow_nan=False) + "\n")
     except OSError as err:
         raise SeaoptError(f"cannot write {js}: {err.strerror or err}") from err
     print(f"design ({source}): Kp = {design.Kp:.4g}, Kd = {design.Kd:.4g} s, wc = {design.wc:.4g} rad/s; "
