@@ -29,7 +29,7 @@ from .metrics import MetricGrid, crossings, peak
 from .model import Load
 from .nlp import N_REFINE, RawSolve, Samples, TuningNLP
 from .problem import TuningProblem
-from .responses import LoopSpec, dc_value, frequency_response
+from .responses import LoopSpec, dc_value, response_function
 
 __all__ = ["refined", "effort_peak", "dip_bottom"]
 
@@ -108,9 +108,10 @@ def dip_bottom(spec: LoopSpec, design: Design, load: Load, below: float) -> floa
     back above half power below ``below``: then no sample can be missing there.
     """
     half = 0.5 * abs(dc_value(spec, "H_ry", design, load)) ** 2
+    h_ry = response_function(spec, "H_ry", design, load)
 
     def excess(w: np.ndarray) -> np.ndarray:
-        return np.abs(frequency_response(spec, "H_ry", design, w, load)) ** 2 - half
+        return np.abs(h_ry(w)) ** 2 - half
 
     found = crossings(excess, MetricGrid(omega_max=below).omega())
     if len(found) < 2:
@@ -124,6 +125,6 @@ def dip_bottom(spec: LoopSpec, design: Design, load: Load, below: float) -> floa
 def effort_peak(spec: LoopSpec, design: Design) -> float:
     """Frequency [rad/s] of the exact peak of the nominal effort map ``H_ru^n``."""
     omega = MetricGrid().omega()
-    _, where = peak(lambda w: frequency_response(spec, "H_ru", design, w, None), omega,
-                    dc_value(spec, "H_ru", design, None))
+    dc = dc_value(spec, "H_ru", design, None)
+    _, where = peak(response_function(spec, "H_ru", design, None), omega, dc)
     return where if where > 0.0 else float(omega[-1])

@@ -27,7 +27,7 @@ from scipy.optimize import brentq, minimize_scalar
 
 from .controller import Design
 from .model import Load
-from .responses import LoopSpec, characteristic_polynomial, dc_value, frequency_response
+from .responses import LoopSpec, characteristic_polynomial, dc_value, response_function
 
 __all__ = [
     "MetricGrid",
@@ -268,7 +268,7 @@ class ScenarioMetrics:
 
 
 def _response(spec: LoopSpec, name: str, design: Design, load: Load | None) -> Response:
-    return lambda w: frequency_response(spec, name, design, w, load)
+    return response_function(spec, name, design, load)
 
 
 def nominal_effort_db(spec: LoopSpec, design: Design, omega: np.ndarray | None = None) -> float:

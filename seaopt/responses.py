@@ -21,6 +21,8 @@ vanishes like ``s`` at the origin for a free load, so nothing cancels there.
 
 from __future__ import annotations
 
+import cmath
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -37,7 +39,11 @@ __all__ = [
     "MAPS",
     "LoopSpec",
     "Factors",
+    "FactorPolynomials",
+    "factor_polynomials",
+    "evaluate_factors",
     "build_factors",
+    "response_function",
     "cx_polyval",
     "MAP_FUNCTIONS",
     "frequency_response",
@@ -109,6 +115,69 @@ class Factors:
 Ratio = Callable[[Sequence[Any], Sequence[Any]], Any]
 
 
+@dataclass(frozen=True)
+class FactorPolynomials:
+    """Each factor of :class:`Factors` as ``(numerator, denominator)``, highest power first.
+
+    The polynomials of one design and load, before any arithmetic type turns them into
+    values; ``nominal`` marks the nominal loop, where the plant is ``P_n`` itself.
+    """
+
+    P: tuple[Sequence[Any], Sequence[Any]]
+    Pn: tuple[Sequence[Any], Sequence[Any]]
+    Pact: tuple[Sequence[Any], Sequence[Any]]
+    Pql: tuple[Sequence[Any], Sequence[Any]]
+    Q: tuple[Sequence[Any], Sequence[Any]]
+    Sq: tuple[Sequence[Any], Sequence[Any]]
+    C: tuple[Sequence[Any], Sequence[Any]]
+    gain: tuple[Sequence[Any], Sequence[Any]]
+    nominal: bool
+
+
+def factor_polynomials(
+    spec: LoopSpec, Kp: Any, Kd: Any, wc: Any, load: tuple[Any, Any] | None
+) -> FactorPolynomials:
+    """The polynomials of :class:`Factors` (``load = (I_l, d_l)``, or ``None`` for the nominal loop)."""
+    act, nom, filt = spec.actuator, spec.nominal, spec.filt
+    pn = (nom.torque_num, nom.den)
+    # the nominal loop is the design model's own: P_n and its load-motion map
+    plant = nom if load is None else act
+    qden = filt.den(wc)
+    return FactorPolynomials(
+        P=pn if load is None else loaded_plant(act, load[0], load[1]),
+        Pn=pn,
+        Pact=pn if load is None else (act.torque_num, act.den),
+        Pql=(polymul(plant.velocity_num, [1.0, 0.0]), plant.den),
+        Q=(filt.num(wc), qden),
+        Sq=(filt.complement_num(wc), qden),
+        C=([Kd, Kp], [1.0]),
+        gain=([spec.lam + Kp], [1.0]),
+        nominal=load is None,
+    )
+
+
+def evaluate_factors(polys: FactorPolynomials, ratio: Ratio, delay: Any = None) -> Factors:
+    """:class:`Factors` with ``ratio(num, den)`` turning ``polys`` into values.
+
+    ``delay`` is the value of ``e^{-sT}`` in the same arithmetic (``None``: no delay); it
+    multiplies the plant as the controller sees it, never the model ``P_n`` inside the DOB.
+    """
+    Pn = ratio(*polys.Pn)
+    P, Pact = (Pn, Pn) if polys.nominal else (ratio(*polys.P), ratio(*polys.Pact))
+    if delay is not None:
+        P, Pact = P * delay, Pact * delay
+    return Factors(
+        P=P,
+        Pn=Pn,
+        Pact=Pact,
+        Pql=ratio(*polys.Pql),
+        Q=ratio(*polys.Q),
+        Sq=ratio(*polys.Sq),
+        C=ratio(*polys.C),
+        gain=ratio(*polys.gain),
+    )
+
+
 def build_factors(
     spec: LoopSpec,
     ratio: Ratio,
@@ -124,26 +193,7 @@ def build_factors(
     ``delay`` is the value of ``e^{-sT}`` in the same arithmetic (``None``: no delay); it
     multiplies the plant as the controller sees it, never the model ``P_n`` inside the DOB.
     """
-    act, nom, filt = spec.actuator, spec.nominal, spec.filt
-    Pn = ratio(nom.torque_num, nom.den)
-    Pact = ratio(act.torque_num, act.den)
-    # the nominal loop is the design model's own: P_n and its load-motion map
-    plant = nom if load is None else act
-    P = Pn if load is None else ratio(*loaded_plant(act, load[0], load[1]))
-    qden = filt.den(wc)
-    Pact = Pn if load is None else Pact
-    if delay is not None:
-        P, Pact = P * delay, Pact * delay
-    return Factors(
-        P=P,
-        Pn=Pn,
-        Pact=Pact,
-        Pql=ratio(polymul(plant.velocity_num, [1.0, 0.0]), plant.den),
-        Q=ratio(filt.num(wc), qden),
-        Sq=ratio(filt.complement_num(wc), qden),
-        C=ratio([Kd, Kp], [1.0]),
-        gain=ratio([spec.lam + Kp], [1.0]),
-    )
+    return evaluate_factors(factor_polynomials(spec, Kp, Kd, wc, load), ratio, delay)
 
 
 def return_difference(f: Factors) -> Any:
@@ -224,14 +274,39 @@ def frequency_response(
     load : Load or None
         Load scenario; ``None`` gives the nominal map (``P = P_n``).
     """
+    return response_function(spec, name, design, load)(omega)
+
+
+def response_function(
+    spec: LoopSpec, name: str, design: Design, load: Load | None = None
+) -> Callable[[np.ndarray], np.ndarray]:
+    """``omega -> H(j omega)`` of one map for one design and load (see :func:`frequency_response`).
+
+    The polynomials are assembled once. Root finding and peak refinement call it at one
+    frequency at a time, hundreds of times per design; a one-element ``omega`` runs the same
+    formulas on Python complex numbers, which costs a fraction of one-element arrays.
+    """
     fn = _check_map(name)
-    s = 1j * np.asarray(omega, dtype=float)
+    polys = factor_polynomials(spec, design.Kp, design.Kd, design.wc, _load_pair(load))
 
-    def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
-        return polyval(num, s) / polyval(den, s) + 0.0 * s
+    def response(omega: np.ndarray) -> np.ndarray:
+        w = np.asarray(omega, dtype=float)
+        if w.size == 1 and math.isfinite(float(w.flat[0])) and float(w.flat[0]) != 0.0:
+            s1 = 1j * float(w.flat[0])
+            delay1 = cmath.exp(-spec.delay * s1) if spec.delay > 0.0 else None
+            try:
+                f1 = evaluate_factors(polys, lambda num, den: polyval(num, s1) / polyval(den, s1), delay1)
+                return np.full(w.shape, complex(fn(f1)))
+            except ZeroDivisionError:  # a pole exactly there: numpy's inf/nan, as on any grid
+                pass
+        s = 1j * w
 
-    f = build_factors(spec, ratio, design.Kp, design.Kd, design.wc, _load_pair(load), _delay(spec, s))
-    return np.asarray(fn(f), dtype=complex)
+        def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
+            return polyval(num, s) / polyval(den, s) + 0.0 * s
+
+        return np.asarray(fn(evaluate_factors(polys, ratio, _delay(spec, s))), dtype=complex)
+
+    return response
 
 
 def _delay(spec: LoopSpec, s: np.ndarray) -> np.ndarray | None:

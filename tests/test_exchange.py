@@ -45,7 +45,8 @@ def _first_solve(problem):
 def _half_power_excess(problem, design, load, omega):
     spec = problem.spec()
     dc = abs(dc_value(spec, "H_ry", design, load))
-    return np.abs(frequency_response(spec, "H_ry", design, np.atleast_1d(omega), load)) ** 2 / (0.5 * dc * dc) - 1.0
+    h = frequency_response(spec, "H_ry", design, np.atleast_1d(omega), load)
+    return np.abs(h) ** 2 / (0.5 * dc * dc) - 1.0
 
 
 @pytest.fixture(scope="module")
@@ -60,9 +61,9 @@ def test_raw_solve_holds_a_dip_between_band_samples(single):
     # the NLP's first crossing is hundreds of rad/s, the exact one is inside the dip
     assert raw.omega_b > 500.0 and ev.design_point.bandwidth < 12.0
     assert ev.violated == ("bandwidth_min",)
-    # every band sample holds the margin (the NLP is right at its samples)
+    # every band sample holds the margin (the NLP is right at its samples, to IPOPT's tolerance)
     samples = nlp.default_samples().first * raw.omega_b
-    assert np.all(_half_power_excess(problem, ev.design, problem.loads[0], samples) >= BAND_MARGIN - 1e-7)  # IPOPT tolerance
+    assert np.all(_half_power_excess(problem, ev.design, problem.loads[0], samples) >= BAND_MARGIN - 1e-7)
 
 
 def test_dip_bottom_is_the_minimum_between_the_two_crossings(single):
@@ -70,7 +71,8 @@ def test_dip_bottom_is_the_minimum_between_the_two_crossings(single):
     load = problem.loads[0]
     bottom = dip_bottom(problem.spec(), ev.design, load, raw.omega_b)
     assert bottom is not None
-    down, up = crossings(lambda w: _half_power_excess(problem, ev.design, load, w), np.geomspace(1.0, 40.0, 4001))
+    down, up = crossings(lambda w: _half_power_excess(problem, ev.design, load, w),
+                         np.geomspace(1.0, 40.0, 4001))
     assert down < bottom < up
     around = _half_power_excess(problem, ev.design, load, bottom * np.array([1 - 1e-4, 1.0, 1 + 1e-4]))
     assert around[1] < 0.0 and around[1] <= around.min()
@@ -79,7 +81,8 @@ def test_dip_bottom_is_the_minimum_between_the_two_crossings(single):
 def test_no_dip_below_a_plain_first_crossing(paper_path):
     problem = load_problem(paper_path)
     ev = evaluate(problem, Kp=REPORT_DESIGN.Kp, Kd=REPORT_DESIGN.Kd, wc=REPORT_DESIGN.wc, check=False)
-    assert dip_bottom(problem.spec(), REPORT_DESIGN, problem.loads[0], ev.design_point.bandwidth * 0.999) is None
+    below = ev.design_point.bandwidth * 0.999
+    assert dip_bottom(problem.spec(), REPORT_DESIGN, problem.loads[0], below) is None
 
 
 def test_refined_moves_first_band_samples_onto_the_dip(single):

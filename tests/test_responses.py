@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from conftest import SPECS, lumped_spec
@@ -19,6 +21,7 @@ from seaopt.responses import (
     dc_value,
     frequency_response,
     frequency_responses,
+    response_function,
     return_difference,
 )
 
@@ -66,6 +69,22 @@ def test_numpy_matches_formulation(spec, name, design, load):
     h = frequency_response(spec, name, design, OMEGA, load)
     assert h.shape == OMEGA.shape
     assert _rel(h, _direct(spec, name, design, OMEGA, load)) < 1e-9
+
+
+@pytest.mark.parametrize("delay", [0.0, 2.5e-4])
+@pytest.mark.parametrize("load", LOADS, ids=LOAD_IDS)
+@pytest.mark.parametrize("name", MAPS)
+def test_one_frequency_at_a_time_matches_the_grid(spec, name, load, delay):
+    """The scalar path of response_function (Python complex numbers) against the array path."""
+    spec = dataclasses.replace(spec, delay=delay)
+    h = response_function(spec, name, REPORT, load)
+    grid = h(OMEGA[::7])
+    one_by_one = np.array([h(np.array([w]))[0] for w in OMEGA[::7]])
+    assert _rel(one_by_one, grid) < 1e-13
+    assert h(np.array([3.0])).shape == (1,) and h(np.array([[3.0]])).shape == (1, 1)
+    with np.errstate(invalid="ignore", divide="ignore"):  # a free load is 0/0 -> nan at DC
+        at_dc = frequency_response(spec, name, REPORT, np.array([0.0, 1.0]), load)[:1]
+        assert_allclose(h(np.array([0.0])), at_dc)  # the array path, not a ZeroDivisionError
 
 
 @pytest.mark.parametrize("load", LOADS, ids=LOAD_IDS)
