@@ -114,10 +114,12 @@ def summary(runs: dict[str, list[float]]) -> dict[str, Any]:
     """Medians, the floor python-control puts under the CLI, and the target's verdict."""
     med = {name: statistics.median(v) for name, v in runs.items()}
     cli, floor = med["seaopt tune"], med["import control"]
+    not_seaopt = ("interpreter", "import control", "seaopt tune", "import python-control")
     return {
         "cli_median_s": cli,
         "import_control_median_s": floor,
-        "cli_without_control_import_s": cli - med["import python-control"],
+        # seaopt's own imports and steps, each a median: no interpreter, no python-control import
+        "seaopt_own_s": sum(v for name, v in med.items() if name not in not_seaopt),
         "target_s": TARGET_S,
         "target_met": cli <= TARGET_S,
         "target_reachable_with_python_control": floor < TARGET_S,
@@ -146,7 +148,9 @@ def markdown(runs: dict[str, list[float]], meta: dict[str, Any]) -> str:
         + ("below the target." if s["target_reachable_with_python_control"] else
            "above the target by itself: no CLI that runs the python-control cross-check can meet it "
            "on this machine."),
-        f"- The CLI less its python-control import: {s['cli_without_control_import_s']:.2f} s.",
+        f"- seaopt's own share (the phases but python-control's import, medians summed): "
+        f"{s['seaopt_own_s']:.2f} s; the rest of the CLI is python-control's import, interpreter start "
+        "and exit (which tears the imported modules down again), the comparison rows and printing.",
     ]
     return "\n".join(lines) + "\n"
 
