@@ -56,9 +56,10 @@ from _common import jsonable, machine, md_table  # benchmarks/_common.py, beside
 
 from seaopt import evaluate
 from seaopt.guess import grid_guess
-from seaopt.nlp import Samples, TuningNLP
+from seaopt.nlp import TuningNLP
 from seaopt.problem import Grid, TuningProblem, load_problem
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
+from seaopt.samples import Samples
 from seaopt.solve import IPOPT_STATUS, CheckedSolve, Tuner
 
 HERE = Path(__file__).resolve().parent

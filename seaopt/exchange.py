@@ -27,9 +27,10 @@ from .controller import Design
 from .evaluate import Evaluation
 from .metrics import MetricGrid, crossings, peak
 from .model import Load
-from .nlp import N_REFINE, RawSolve, Samples, TuningNLP
+from .nlp import RawSolve, TuningNLP
 from .problem import TuningProblem
 from .responses import LoopSpec, dc_value, response_function
+from .samples import N_REFINE, Samples
 
 __all__ = ["refined", "effort_peak", "dip_bottom"]
 

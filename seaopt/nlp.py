@@ -73,34 +73,14 @@ from .nlp_extension import Extension, ExtensionBuilder
 from .poly import polyadd, polymul
 from .problem import TuningProblem
 from .responses import LoopSpec, casadi_dc_value, casadi_map
+from .samples import BAND_MARGIN, N_REFINE, Samples, bands
 
-__all__ = ["Mode", "NLPStructure", "TuningNLP", "RawSolve", "Samples", "bands", "EFFORT_INFEASIBLE"]
+__all__ = ["Mode", "NLPStructure", "TuningNLP", "RawSolve", "EFFORT_INFEASIBLE"]
 
 Mode = Literal["rule", "free"]
 
-def bands(points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Band grids below a first crossing, above the last gain crossover, below the minimum bandwidth.
-
-    Each is a multiple of the variable or level it is scaled by. One band sample per
-    16 grid points (12 for the default 200), so refining the grid refines the bands
-    too. The bands only keep the crossover variables on the first (or last) crossing;
-    none is active at the solutions of the catalogue, and a dip between samples is
-    caught by the exact check, which then refines. 12 samples gave the same optima
-    as 40 on all 17 catalogue problems without a single refinement, at a third of
-    the constraints (IPOPT's cost grows with their number).
-    """
-    n = max(12, points // 16)
-    return np.geomspace(1e-3, 0.99, n), np.geomspace(1.01, 100.0, n), np.geomspace(1e-3, 1.0, n)
-
-
-#: relative margin of ``|H_ry|^2`` over half power that the bandwidth band rows require: where the
-#: optimum holds a dip of ``|H_ry|`` at a band sample on half power, the exact first crossing (which
-#: takes a touch of half power for a crossing) is then unambiguously beyond it
-BAND_MARGIN = 1e-6
 #: return status of a solve the exact effort bound shows infeasible before IPOPT runs
 EFFORT_INFEASIBLE = "Effort_Bound_Infeasible"
-#: parametric samples of the nominal effort bound, placed around an exact peak on refinement
-N_REFINE = 9
 
 
 @dataclass(frozen=True)
@@ -130,31 +110,6 @@ class NLPStructure:
             damping=damping,  # type: ignore[arg-type]
             delay=problem.loop_delay_s,
         )
-
-
-@dataclass(frozen=True)
-class Samples:
-    """Positions of the NLP's parametric samples (``None``: the defaults, i.e. no refinement).
-
-    The exact check moves them where a sampled constraint failed between samples
-    (:mod:`seaopt.exchange`); a re-solve with new samples needs no rebuild.
-
-    Attributes
-    ----------
-    effort : ndarray or None
-        :data:`N_REFINE` frequencies [rad/s] of the nominal-effort bound (default:
-        spread over the grid).
-    first : ndarray or None
-        Ratios in (0, 1) of ``omega_b``: the first-crossing band of ``|H_ry|`` at the
-        design load (default: ``bands(points)[0]``).
-    minimum : ndarray or None
-        Shape ``(n_scenarios, n)``: ratios in (0, 1] of ``omega_min``, each scenario's
-        minimum-bandwidth band (default: ``bands(points)[2]`` for every scenario).
-    """
-
-    effort: np.ndarray | None = None
-    first: np.ndarray | None = None
-    minimum: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

@@ -24,10 +24,11 @@ from .evaluate import Evaluation, check_dict, evaluate, requirement_dict, scenar
 from .exchange import refined
 from .guess import GridGuess, GridPoint, grid_guess
 from .metrics import scenario_metrics
-from .nlp import EFFORT_INFEASIBLE, Mode, NLPStructure, RawSolve, Samples, TuningNLP
+from .nlp import EFFORT_INFEASIBLE, Mode, NLPStructure, RawSolve, TuningNLP
 from .poly import polyadd, polymul
 from .problem import Grid, TuningProblem
 from .requirements import Requirements
+from .samples import Samples
 
 __all__ = ["Status", "IPOPT_STATUS", "SolverInfo", "TuneResult", "CheckedSolve", "Tuner", "tune",
            "backed_off"]

@@ -19,10 +19,10 @@ from seaopt.exchange import dip_bottom, refined
 from seaopt.guess import grid_guess
 from seaopt.metrics import crossings
 from seaopt.model import Load
-from seaopt.nlp import BAND_MARGIN, Samples
 from seaopt.problem import load_problem
 from seaopt.references import REPORT_DESIGN
 from seaopt.responses import dc_value, frequency_response
+from seaopt.samples import BAND_MARGIN, Samples
 from seaopt.solve import Tuner, backed_off
 
 
