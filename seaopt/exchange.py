@@ -114,7 +114,7 @@ def dip_bottom(spec: LoopSpec, design: Design, load: Load, below: float) -> floa
     def excess(w: np.ndarray) -> np.ndarray:
         return np.abs(h_ry(w)) ** 2 - half
 
-    found = crossings(excess, MetricGrid(omega_max=below).omega())
+    found = crossings(excess, MetricGrid(omega_min=min(1e-3, 1e-3 * below), omega_max=below).omega())
     if len(found) < 2:
         return None
     res = minimize_scalar(lambda x: float(excess(np.array([math.exp(x)]))[0]),
