@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import control as ct
@@ -49,7 +50,7 @@ from .systems import (
     closed_loop,
     closed_loop_poles,
     loop_gain_system,
-    map_response,
+    map_response_function,
 )
 
 __all__ = ["Comparison", "CrossCheck", "cross_check", "TOLERANCES"]
@@ -70,6 +71,8 @@ TOLERANCES: dict[str, tuple[float, float]] = {
 
 RANGE = (1e-3, 1e7)
 DENSE = np.geomspace(*RANGE, 20001)
+#: points per chunk when only the first crossing on DENSE is wanted
+DENSE_CHUNK = 2000
 #: frequency [rad/s] of the DC estimate: Re H(j eps) = H(0) + O(eps^2) for a real-rational H,
 #: and Richardson's (4 Re H(j eps) - Re H(2 j eps)) / 3 = H(0) + O(eps^4)
 EPS_DC = 1e-5
@@ -149,14 +152,22 @@ def _first_crossing_of(sys: ct.StateSpace, level: float) -> float:
     return float(np.min(wgc)) if wgc.size else math.nan
 
 
-def _first_dense_crossing(mag: np.ndarray, level: float) -> float:
-    g = np.log(mag) - math.log(level)
-    idx = np.flatnonzero(np.sign(g[:-1]) != np.sign(g[1:]))
-    if not idx.size:
-        return math.nan
-    i = idx[0]
+def _first_dense_crossing(mag: Callable[[np.ndarray], np.ndarray], level: float) -> float:
+    """First crossing of ``mag = level`` on :data:`DENSE`, interpolated in log-log.
+
+    :data:`DENSE` is evaluated in chunks from its low end and the scan stops at the first
+    sign change: the result is that of the whole grid, at a fraction of its cost.
+    """
     lw = np.log(DENSE)
-    return math.exp(lw[i] - g[i] * (lw[i + 1] - lw[i]) / (g[i + 1] - g[i]))
+    for start in range(0, DENSE.size - 1, DENSE_CHUNK):
+        stop = min(start + DENSE_CHUNK + 1, DENSE.size)  # one point of overlap with the next chunk
+        g = np.log(mag(DENSE[start:stop])) - math.log(level)
+        idx = np.flatnonzero(np.sign(g[:-1]) != np.sign(g[1:]))
+        if idx.size:
+            i = idx[0]
+            a, b = lw[start + i], lw[start + i + 1]
+            return math.exp(a - g[i] * (b - a) / (g[i + 1] - g[i]))
+    return math.nan
 
 
 def _hinf(sys: ct.StateSpace, out: str, inp: str) -> float:
@@ -169,7 +180,10 @@ def _hinf(sys: ct.StateSpace, out: str, inp: str) -> float:
     return max(value, grid)
 
 
-def _scenario(spec: LoopSpec, design: Design, load: Load, m: ScenarioMetrics) -> list[Comparison]:
+def _scenario(
+    spec: LoopSpec, design: Design, load: Load, m: ScenarioMetrics, effort: float
+) -> list[Comparison]:
+    """Every metric of one scenario through python-control; ``effort``: the nominal effort [dB]."""
     I_l = load.I_l
     out = []
     pm, dm, gm = _margins(loop_gain_system(spec, design, load))
@@ -186,13 +200,13 @@ def _scenario(spec: LoopSpec, design: Design, load: Load, m: ScenarioMetrics) ->
     if abs(dc) <= 1e-9:
         bw = math.nan
     elif spec.delay > 0.0:  # the polynomial margin route is ill-conditioned with the Pade block
-        bw = _first_dense_crossing(np.abs(channel_response(cl, "y", "r", DENSE)), level)
+        bw = _first_dense_crossing(lambda w: np.abs(channel_response(cl, "y", "r", w)), level)
     else:
         bw = _first_crossing_of(cl[0, 0], level)
     out.append(_compare("bandwidth", I_l, m.bandwidth, bw))
-    qly = np.abs(map_response(spec, "H_qly", design, DENSE, load))
-    out.append(_compare("w0db", I_l, m.w0db, _first_dense_crossing(qly, 1.0)))
-    effort = 20.0 * math.log10(_hinf(closed_loop(spec, design, None), "u", "r"))
+    qly = map_response_function(spec, "H_qly", design, load)
+    w0 = _first_dense_crossing(lambda w: np.abs(qly(w)), 1.0)
+    out.append(_compare("w0db", I_l, m.w0db, w0))
     out.append(_compare("effort_nominal_db", I_l, m.effort_nominal_db, effort))
     poles = closed_loop_poles(spec, design, load)
     scale = max(float(np.max(np.abs(poles))), 1.0)
@@ -225,8 +239,10 @@ def cross_check(
     True
     """
     comps: list[Comparison] = []
+    # the nominal loop has no load: its effort is one computation for every scenario
+    effort = 20.0 * math.log10(_hinf(closed_loop(spec, design, None), "u", "r"))
     for load, m in zip(loads, metrics, strict=True):
-        comps += _scenario(spec, design, load, m)
+        comps += _scenario(spec, design, load, m, effort)
     ratio = max(
         (c.discrepancy / c.tolerance if c.tolerance > 0 else (0.0 if c.agrees else math.inf)) for c in comps
     )

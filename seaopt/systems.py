@@ -58,7 +58,7 @@ Choices made here (all SI units, frequencies in rad/s):
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import control as ct
 import numpy as np
@@ -82,6 +82,7 @@ __all__ = [
     "transparency_loop",
     "loop_gain_system",
     "map_response",
+    "map_response_function",
     "closed_loop_poles",
 ]
 
@@ -487,21 +488,38 @@ def map_response(
     ValueError
         For an unknown map name.
     """
+    return map_response_function(spec, name, design, load)(omega)
+
+
+def map_response_function(
+    spec: LoopSpec, name: str, design: Design, load: Load | None = None
+) -> Callable[[np.ndarray], np.ndarray]:
+    """``omega -> H(j omega)`` from the python-control systems, built once (see :func:`map_response`)."""
     if name not in MAPS:
         raise ValueError(f"unknown map {name!r}; choose one of {', '.join(MAPS)}")
-    w = np.atleast_1d(np.asarray(omega, dtype=float))
-    s = 1j * w
     if name == "H_qly":
-        sys = transparency_loop(spec, design, nominal=load is None)
-        velocity, acceleration = (channel_response(sys, "y", i, w) for i in ("q_l_dot", "q_l_ddot"))
-        return s * velocity + s * s * acceleration
+        tl = transparency_loop(spec, design, nominal=load is None)
+
+        def qly(omega: np.ndarray) -> np.ndarray:
+            w = np.atleast_1d(np.asarray(omega, dtype=float))
+            s = 1j * w
+            velocity, acceleration = (channel_response(tl, "y", i, w) for i in ("q_l_dot", "q_l_ddot"))
+            return s * velocity + s * s * acceleration
+
+        return qly
     if name == "L":
-        return channel_response(loop_gain_system(spec, design, load), "u_return", "tau_m", w)
-    sys = closed_loop(spec, design, load)
+        lg = loop_gain_system(spec, design, load)
+        return lambda omega: channel_response(lg, "u_return", "tau_m", omega)
+    cl = closed_loop(spec, design, load)
     if name == "H_ny":
-        return channel_response(sys, "y", "n", w) + s * channel_response(sys, "y", "n_dot", w)
+        def ny(omega: np.ndarray) -> np.ndarray:
+            w = np.atleast_1d(np.asarray(omega, dtype=float))
+            s = 1j * w
+            return channel_response(cl, "y", "n", w) + s * channel_response(cl, "y", "n_dot", w)
+
+        return ny
     out, inp = {"H_ry": ("y", "r"), "H_dy": ("y", "d"), "H_ru": ("u", "r")}[name]
-    return channel_response(sys, out, inp, w)
+    return lambda omega: channel_response(cl, out, inp, omega)
 
 
 def closed_loop_poles(spec: LoopSpec, design: Design, load: Load | None = None) -> np.ndarray:

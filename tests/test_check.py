@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
+import numpy as np
 import pytest
 from conftest import SPECS
 
-from seaopt.check import TOLERANCES, cross_check
+from seaopt.check import DENSE, TOLERANCES, _first_dense_crossing, cross_check
 from seaopt.metrics import scenario_metrics
 from seaopt.model import Load
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
@@ -47,3 +49,22 @@ def test_wrong_stability_verdict_is_flagged():
     fake = dataclasses.replace(m, stability=dataclasses.replace(m.stability, stable=False))
     result = cross_check(spec, PREVIOUS_DESIGN, (load,), (fake,))
     assert [c.metric for c in result.disagreements] == ["stable"]
+
+
+@pytest.mark.parametrize("corner", [2e-3, 3.0, 4.4e4, 9e6])
+def test_chunked_dense_crossing_is_the_whole_grid_one(corner):
+    """The chunked scan stops early but returns the whole grid's first interpolated crossing."""
+    def mag(w):
+        return 1.0 / np.sqrt(1.0 + (w / corner) ** 2)
+
+    level = 1.0 / math.sqrt(2.0)
+    g = np.log(mag(DENSE)) - math.log(level)
+    i = int(np.flatnonzero(np.sign(g[:-1]) != np.sign(g[1:]))[0])
+    lw = np.log(DENSE)
+    whole = math.exp(lw[i] - g[i] * (lw[i + 1] - lw[i]) / (g[i + 1] - g[i]))
+    assert _first_dense_crossing(mag, level) == whole
+    assert math.isclose(whole, corner, rel_tol=1e-6)  # log-log interpolation on 2000 points per decade
+
+
+def test_dense_crossing_is_nan_without_one():
+    assert math.isnan(_first_dense_crossing(lambda w: np.ones_like(w), 0.5))
