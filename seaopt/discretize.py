@@ -48,6 +48,7 @@ from .errors import SeaoptError, ValidationError
 from .poly import Coeffs, polyadd, polymul, polyscale, real_coeffs
 from .responses import LoopSpec
 from .systems import realise
+from .tf_fit import den_at, fit_discrete_tf, unit_roots
 
 __all__ = [
     "METHODS", "CHANNELS", "DEFAULT_TS", "default_omega_d", "check_sample_time", "controller_tf",
@@ -67,7 +68,6 @@ _SCIPY_METHOD = {"zoh": "zoh", "tustin": "bilinear", "tustin_prewarp": "bilinear
                  "backward_euler": "backward_diff"}
 _FIT_POINTS = 400  # log-spaced frequencies of the least-squares fit
 _FIT_DECADES = 4.0  # the fit grid spans band * 1e-4 ... band
-_SK_ITERATIONS = 10  # Sanathanan-Koerner re-weightings after the Levy start
 
 
 def default_omega_d(Ts: float) -> float:
@@ -225,7 +225,7 @@ class DiscreteController:
         expanded denominator would lose ``log10(1 / (omega Ts))`` digits to cancellation.
         """
         jwT = 1j * np.asarray(omega, dtype=float) * self.Ts
-        d = _den_at(_deflate(self.den, self.integrators), self.integrators, jwT)
+        d = den_at(_deflate(self.den, self.integrators), self.integrators, jwT)
         return np.vstack([np.polyval(b[::-1], np.exp(-jwT)) / d for b in self.num])
 
     @functools.cached_property
@@ -248,19 +248,6 @@ def _origin_roots(p: np.ndarray) -> int:
     """Multiplicity of the exact root ``s = 0`` (trailing exact zeros)."""
     nz = np.flatnonzero(p)
     return int(len(p) - 1 - nz[-1]) if nz.size else 0
-
-
-def _unit_roots(k: int) -> np.ndarray:
-    """``(z - 1)^k`` descending in ``z``, i.e. ``(1 - z^-1)^k`` ascending in ``z^-1``."""
-    out = np.ones(1)
-    for _ in range(k):
-        out = np.convolve(out, [1.0, -1.0])
-    return out
-
-
-def _den_at(den0: np.ndarray, k: int, jwT: np.ndarray) -> np.ndarray:
-    """``(1 - z^-1)^k den0(z^-1)`` at ``z = exp(jwT)``, the integrator factor free of cancellation."""
-    return np.polyval(den0[::-1], np.exp(-jwT)) * (-np.expm1(-jwT)) ** k
 
 
 def _deflate(den: np.ndarray, k: int) -> np.ndarray:
@@ -291,7 +278,7 @@ def _matched(nums: np.ndarray, den: np.ndarray, Ts: float) -> tuple[np.ndarray, 
     b = _origin_roots(den)
     den0 = den[: len(den) - b]
     den_d0 = np.real(np.poly(np.exp(np.roots(den0) * Ts)))
-    den_d = np.convolve(_unit_roots(b), den_d0)
+    den_d = np.convolve(unit_roots(b), den_d0)
     out = []
     for num in nums:
         num = real_coeffs(num)
@@ -300,91 +287,8 @@ def _matched(nums: np.ndarray, den: np.ndarray, Ts: float) -> tuple[np.ndarray, 
         zeros = np.concatenate([np.exp(np.roots(num0) * Ts), -np.ones(n - (len(num) - 1))])
         num_d0 = np.real(np.poly(zeros))
         gain = (num0[-1] / den0[-1]) * np.polyval(den_d0, 1.0) / np.polyval(num_d0, 1.0) * Ts ** (b - a)
-        out.append(gain * np.convolve(_unit_roots(a), num_d0))
+        out.append(gain * np.convolve(unit_roots(a), num_d0))
     return np.vstack(out), den_d
-
-
-def fit_discrete_tf(
-    omega: np.ndarray, target: np.ndarray, Ts: float, order: int, *, integrators: int = 0,
-    iterations: int = _SK_ITERATIONS, stabilise: bool = True,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Least-squares discrete transfer functions with one common denominator fitted to responses.
-
-    Levy's linearisation ``A G - B = 0``, then Sanathanan-Koerner iterations (weights
-    ``1 / |A_prev G|``, so the error measured is the relative one, ``|1 - H / G|``). The
-    ``integrators`` factors ``(1 - z^-1)`` of ``A`` are fixed, not fitted. With ``stabilise``,
-    poles of an iterate outside the unit circle are reflected, ``z -> 1 / conj(z)`` (pole
-    flipping, as in vector fitting: it changes ``|A|`` on the unit circle only by a constant).
-    The numerators are finally refitted to the final denominator (a linear problem).
-
-    Parameters
-    ----------
-    omega, target : numpy.ndarray
-        Fit frequencies [rad/s], shape ``(n_omega,)``, and the nonzero responses ``G(j omega)``
-        to fit, shape ``(n_channels, n_omega)``.
-    Ts : float
-        Sample time [s].
-    order, integrators, iterations : int
-        Degree in ``z^-1`` of the denominator and of every numerator; fixed roots at ``z = 1``;
-        maximum number of Sanathanan-Koerner iterations.
-    stabilise : bool
-        Reflect unstable poles into the unit circle.
-
-    Returns
-    -------
-    num, den : numpy.ndarray
-        Shapes ``(n_channels, order + 1)`` and ``(order + 1,)``, ascending powers of ``z^-1``,
-        ``den[0] = 1``.
-
-    Examples
-    --------
-    >>> w = np.linspace(1.0, 3000.0, 50)
-    >>> zinv = np.exp(-1j * w * 1e-3)
-    >>> num, den = fit_discrete_tf(w, [(0.5 + 0.2 * zinv) / (1 - 0.6 * zinv)], 1e-3, 1)
-    >>> np.round(num, 12).tolist(), np.round(den, 12).tolist()
-    ([[0.5, 0.2]], [1.0, -0.6])
-    """
-    G = np.atleast_2d(np.asarray(target, dtype=complex))
-    jwT = 1j * np.asarray(omega, dtype=float) * Ts
-    w = np.exp(-jwT)  # z^-1 on the grid
-    powers = w[:, None] ** np.arange(order + 1)[None, :]  # (n_omega, order + 1)
-    F = _den_at(np.ones(1), integrators, jwT)[None, :] * G  # the fixed factor moved into the target
-    a = np.zeros(order - integrators)
-    for _ in range(iterations + 1):
-        a_prev = a
-        weight = 1.0 / np.abs(np.polyval(np.r_[1.0, a][::-1], w)[None, :] * F)
-        a = _levy_step(F * weight, powers, weight, len(a))
-        if stabilise and a.size:
-            roots = np.roots(np.r_[1.0, a])
-            outside = np.abs(roots) > 1.0
-            roots[outside] = 1.0 / np.conj(roots[outside])
-            a = np.real(np.poly(roots))[1:]
-        if np.allclose(a, a_prev, rtol=1e-13, atol=1e-13):
-            break
-    den = np.convolve(np.r_[1.0, a], _unit_roots(integrators))
-    scaled = powers[None, :, :] / (_den_at(np.r_[1.0, a], integrators, jwT)[None, :] * G)[:, :, None]
-    num = np.vstack([_real_lstsq(M, np.ones(len(w))) for M in scaled])  # min sum |1 - B / (A G)|^2
-    return num, den
-
-
-def _real_lstsq(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """Real ``x`` minimising ``|M x - rhs|`` for complex ``M``, ``rhs`` (columns equilibrated)."""
-    Mr, rr = np.vstack([M.real, M.imag]), np.concatenate([rhs.real, rhs.imag])
-    scale = np.linalg.norm(Mr, axis=0)
-    scale[scale == 0.0] = 1.0
-    return np.linalg.lstsq(Mr / scale, rr, rcond=None)[0] / scale
-
-
-def _levy_step(FW: np.ndarray, powers: np.ndarray, weight: np.ndarray, m: int) -> np.ndarray:
-    """Denominator coefficients from ``W (F (1 + sum a_i z^-i) - sum b_i z^-i) = 0``, all channels."""
-    n_ch, n_w = FW.shape
-    nb = powers.shape[1]
-    M = np.zeros((n_ch * n_w, m + n_ch * nb), dtype=complex)
-    for c in range(n_ch):
-        rows = slice(c * n_w, (c + 1) * n_w)
-        M[rows, :m] = FW[c][:, None] * powers[:, 1 : m + 1]
-        M[rows, m + c * nb : m + (c + 1) * nb] = -weight[c][:, None] * powers
-    return _real_lstsq(M, -FW.ravel())[:m]
 
 
 def _least_squares(
@@ -478,7 +382,7 @@ def discretize(
         dt = 2.0 * math.tan(wp * Ts / 2.0) / wp if method == "tustin_prewarp" else Ts
         num_d, den_d = _via_scipy(nums, den, dt, _SCIPY_METHOD[method])
     num_d, den_d = num_d / den_d[0], den_d / den_d[0]
-    den_d = np.convolve(_deflate(den_d, k), _unit_roots(k))  # the integrator exactly at z = 1
+    den_d = np.convolve(_deflate(den_d, k), unit_roots(k))  # the integrator exactly at z = 1
     for arr in (num_d, den_d):
         arr.setflags(write=False)
     return DiscreteController(num=num_d, den=den_d, Ts=Ts, method=method, omega_d=wd, integrators=k)
