@@ -181,9 +181,13 @@ def _hinf(sys: ct.StateSpace, out: str, inp: str) -> float:
 
 
 def _scenario(
-    spec: LoopSpec, design: Design, load: Load, m: ScenarioMetrics, effort: float
+    spec: LoopSpec, design: Design, load: Load, m: ScenarioMetrics, effort: float, w0: float
 ) -> list[Comparison]:
-    """Every metric of one scenario through python-control; ``effort``: the nominal effort [dB]."""
+    """Every metric of one scenario through python-control.
+
+    ``effort`` (the nominal effort [dB]) and ``w0`` (the transparency crossover [rad/s]) do not
+    depend on the load, so :func:`cross_check` computes them once for all scenarios.
+    """
     I_l = load.I_l
     out = []
     pm, dm, gm = _margins(loop_gain_system(spec, design, load))
@@ -204,8 +208,6 @@ def _scenario(
     else:
         bw = _first_crossing_of(cl[0, 0], level)
     out.append(_compare("bandwidth", I_l, m.bandwidth, bw))
-    qly = map_response_function(spec, "H_qly", design, load)
-    w0 = _first_dense_crossing(lambda w: np.abs(qly(w)), 1.0)
     out.append(_compare("w0db", I_l, m.w0db, w0))
     out.append(_compare("effort_nominal_db", I_l, m.effort_nominal_db, effort))
     poles = closed_loop_poles(spec, design, load)
@@ -239,10 +241,13 @@ def cross_check(
     True
     """
     comps: list[Comparison] = []
-    # the nominal loop has no load: its effort is one computation for every scenario
+    # the nominal loop has no load, and H_qly is the load-locked actuator's: one computation each
+    # serves every scenario
     effort = 20.0 * math.log10(_hinf(closed_loop(spec, design, None), "u", "r"))
+    qly = map_response_function(spec, "H_qly", design, loads[0])  # any load: H_qly ignores it
+    w0 = _first_dense_crossing(lambda w: np.abs(qly(w)), 1.0)
     for load, m in zip(loads, metrics, strict=True):
-        comps += _scenario(spec, design, load, m, effort)
+        comps += _scenario(spec, design, load, m, effort, w0)
     ratio = max(
         (c.discrepancy / c.tolerance if c.tolerance > 0 else (0.0 if c.agrees else math.inf)) for c in comps
     )

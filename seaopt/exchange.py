@@ -3,7 +3,7 @@
 A sampled constraint can hold at every sample and fail between them. The exact
 metrics say where: the peak of the nominal effort between grid points, or a dip
 of ``|H_ry|`` below half power between the samples of a bandwidth band. Moving a
-few of the NLP's parametric samples (:class:`~seaopt.nlp.Samples`) there and
+few of the NLP's parametric samples (:class:`~seaopt.samples.Samples`) there and
 re-solving from the last solution removes that gap without rebuilding the NLP;
 :meth:`seaopt.solve.Tuner.tune` repeats this until the exact check has nothing
 left to move.

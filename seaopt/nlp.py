@@ -10,7 +10,7 @@ Bandwidth and transparency crossover of the objective
     itself, so ``omega_b`` is the *first* crossing at every sample (likewise
     ``|H_qly| <= 1`` below ``omega_0``). ``H_ry(0)`` is the exact symbolic DC limit.
     Exact at the solution up to crossings between band samples; the band's ratios
-    ``sigma`` are parameters (:class:`Samples`), so the exact check can move some
+    ``sigma`` are parameters (:class:`~seaopt.samples.Samples`), so the exact check can move some
     of them onto a dip it found between samples and the NLP re-solves without a
     rebuild (:mod:`seaopt.exchange`). Band rows require ``BAND_MARGIN`` above half
     power, so a dip the samples hold at the boundary is strictly above it.
