@@ -244,7 +244,9 @@ def plot(sweeps: list[dict[str, Any]], path: Path) -> None:
         ax.set_ylabel("wall time [s]")
         ax.set_title(f"IPOPT-exact vs {s['kind']}")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend()
+        bottom, top = ax.get_ylim()
+        ax.set_ylim(bottom, top * 30.0)  # room above the build line, so the legend hides no point
+        ax.legend(loc="upper left")
         ax = axes[1, col]
         for key, label, marker in (("build_mib", "build", "s"), ("solve_mib", "first solve", "o")):
             values = np.array([max(r[key], 1e-2) for r in s["rows"]])  # log axis: floor at 0.01 MiB
