@@ -59,8 +59,8 @@ def phases(problem_path: str) -> dict[str, float]:
     from seaopt import evaluate, load_problem
     from seaopt.check import cross_check
     from seaopt.cli import main  # noqa: F401  (what the CLI imports besides)
-    from seaopt.guess import grid_guess
-    from seaopt.solve import Tuner, backed_off
+    from seaopt.tuning.guess import grid_guess
+    from seaopt.tuning.solve import Tuner, backed_off
 
     lap("import seaopt (rest)")
     problem = load_problem(problem_path)

@@ -45,12 +45,12 @@ import numpy as np
 from _common import jsonable, machine, md_table  # benchmarks/_common.py, beside this script
 
 from seaopt import evaluate
-from seaopt.damping import DampingFit
-from seaopt.guess import GridPoint, grid_guess
-from seaopt.model import log_spaced_loads
-from seaopt.nlp import TuningNLP
+from seaopt.loop.damping import DampingFit
+from seaopt.loop.model import log_spaced_loads
 from seaopt.problem import Grid, TuningProblem, load_problem
-from seaopt.solve import IPOPT_STATUS, Tuner, backed_off
+from seaopt.tuning.guess import GridPoint, grid_guess
+from seaopt.tuning.nlp import TuningNLP
+from seaopt.tuning.solve import IPOPT_STATUS, Tuner, backed_off
 
 HERE = Path(__file__).resolve().parent
 PROBLEMS = HERE.parent / "problems"

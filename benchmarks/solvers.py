@@ -45,10 +45,10 @@ from _common import jsonable, machine, md_table  # benchmarks/_common.py, beside
 from scipy import optimize, sparse
 
 from seaopt import evaluate
-from seaopt.guess import grid_bounds, grid_guess
-from seaopt.nlp import TuningNLP
 from seaopt.problem import Grid, TuningProblem, load_problem
-from seaopt.solve import IPOPT_STATUS, Tuner, backed_off
+from seaopt.tuning.guess import grid_bounds, grid_guess
+from seaopt.tuning.nlp import TuningNLP
+from seaopt.tuning.solve import IPOPT_STATUS, Tuner, backed_off
 
 HERE = Path(__file__).resolve().parent
 PROBLEMS = HERE.parent / "problems"

@@ -55,12 +55,12 @@ import numpy as np
 from _common import jsonable, machine, md_table  # benchmarks/_common.py, beside this script
 
 from seaopt import evaluate
-from seaopt.guess import grid_guess
-from seaopt.nlp import TuningNLP
 from seaopt.problem import Grid, TuningProblem, load_problem
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
-from seaopt.samples import Samples
-from seaopt.solve import IPOPT_STATUS, CheckedSolve, Tuner
+from seaopt.tuning.guess import grid_guess
+from seaopt.tuning.nlp import TuningNLP
+from seaopt.tuning.samples import Samples
+from seaopt.tuning.solve import IPOPT_STATUS, CheckedSolve, Tuner
 
 HERE = Path(__file__).resolve().parent
 PROBLEMS = HERE.parent / "problems"

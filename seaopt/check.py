@@ -1,7 +1,7 @@
 """Independent cross-check of the exact metrics through python-control.
 
-Each metric of :mod:`seaopt.metrics` is recomputed from the block-diagram
-systems of :mod:`seaopt.systems` with python-control's own routines:
+Each metric of :mod:`seaopt.loop.metrics` is recomputed from the block-diagram
+systems of :mod:`seaopt.loop.systems` with python-control's own routines:
 
 ============================  =================================================
 metric                        python-control route
@@ -24,7 +24,7 @@ stability                     eigenvalues of the interconnection's A matrix
 ============================  =================================================
 
 With a loop delay the block diagram carries a Pade approximation of it
-(:data:`seaopt.systems.PADE_ORDER`) while seaopt's own metrics use the exact
+(:data:`seaopt.loop.systems.PADE_ORDER`) while seaopt's own metrics use the exact
 factor; the Pade error stays below 1e-7 (relative) up to ``omega T = 5``.
 
 A metric agrees when ``|seaopt - control| <= rtol * max(|seaopt|, |control|) +
@@ -41,11 +41,11 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from .controller import Design
-from .metrics import ScenarioMetrics
-from .model import Load
-from .responses import LoopSpec
-from .systems import (
+from .loop.controller import Design
+from .loop.metrics import ScenarioMetrics
+from .loop.model import Load
+from .loop.responses import LoopSpec
+from .loop.systems import (
     channel_response,
     closed_loop,
     closed_loop_poles,
@@ -229,9 +229,9 @@ def cross_check(
 
     Examples
     --------
-    >>> from seaopt.model import TABLE1, Load, lumped_actuator
-    >>> from seaopt.controller import BUTTERWORTH2
-    >>> from seaopt.metrics import scenario_metrics
+    >>> from seaopt.loop.model import TABLE1, Load, lumped_actuator
+    >>> from seaopt.loop.controller import BUTTERWORTH2
+    >>> from seaopt.loop.metrics import scenario_metrics
     >>> from seaopt.references import PREVIOUS_DESIGN
     >>> act = lumped_actuator(TABLE1)
     >>> spec = LoopSpec(act, act, BUTTERWORTH2)

@@ -13,8 +13,8 @@ from .errors import SeaoptError
 from .evaluate import evaluate, json_ready
 from .problem import load_problem
 from .references import PREVIOUS_DESIGN, REPORT_DESIGN
-from .report_text import evaluation_text, tune_text
-from .solve import Tuner
+from .report.text import evaluation_text, tune_text
+from .tuning.solve import Tuner
 
 __all__ = ["main"]
 
@@ -72,7 +72,7 @@ def _progress() -> Callable[[str], None]:
 def _mu(args: argparse.Namespace) -> int:
     problem = load_problem(args.problem)
     check_writable(args.out)
-    from .mu_output import write_mu
+    from .report.mu import write_mu
 
     progress = _progress()
     path = write_mu(problem, args.out, synthesize=args.synthesize, progress=progress)
@@ -83,7 +83,7 @@ def _mu(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     problem = load_problem(args.problem)
     check_writable(args.out)
-    from .report import write_report
+    from .report.build import write_report
 
     progress = _progress()
     path = write_report(problem, args.out, progress)
@@ -144,12 +144,12 @@ def _simulate(args: argparse.Namespace) -> int:
     import dataclasses
     import math
 
-    from . import experiments as ex
-    from .controller import NO_DOB
     from .errors import ValidationError
+    from .loop.controller import NO_DOB
     from .plots import save
     from .plots import time as time_plots
-    from .simulate import SimulationSpec
+    from .timedomain import experiments as ex
+    from .timedomain.simulate import SimulationSpec
 
     problem = load_problem(args.problem)
     if (args.kp is None) != (args.wc is None) or (args.kd is not None and args.kp is None):

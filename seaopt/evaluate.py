@@ -11,9 +11,9 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from .check import CrossCheck, cross_check
-from .controller import Design
-from .damping import kd_for_damping
-from .metrics import MetricGrid, ScenarioMetrics, scenario_metrics
+from .loop.controller import Design
+from .loop.damping import kd_for_damping
+from .loop.metrics import MetricGrid, ScenarioMetrics, scenario_metrics
 from .problem import TuningProblem
 from .requirements import Requirements
 
@@ -264,7 +264,7 @@ def evaluate(
     Examples
     --------
     >>> from seaopt.problem import problem_from_dict
-    >>> from seaopt.model import TABLE1
+    >>> from seaopt.loop.model import TABLE1
     >>> import dataclasses
     >>> p = problem_from_dict({"plant": dataclasses.asdict(TABLE1), "loads": {"I_l": [0.04]}})
     >>> ev = evaluate(p, Kp=3.0, Kd=0.019, wc=105.4)

@@ -6,7 +6,7 @@ tables (every key optional unless marked; unknown tables or keys are errors):
 ``name``
     Problem name (top level, string).
 ``[plant]``
-    The :class:`~seaopt.model.SEAParams` fields ``n, k_tau, I_m, d_m, d_mg, d_gl,
+    The :class:`~seaopt.loop.model.SEAParams` fields ``n, k_tau, I_m, d_m, d_mg, d_gl,
     k_g, k_b`` (all required) and ``d_cm``.
 ``[loads]``
     Either ``I_l = [..]`` (list of inertias) or ``I_l_min``, ``I_l_max``, ``count``
@@ -34,9 +34,9 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from .controller import QFilter, check_proper
 from .errors import ProblemFileError, ValidationError
-from .model import (
+from .loop.controller import QFilter, check_proper
+from .loop.model import (
     Load,
     SEAParams,
     check_nonnegative,
@@ -44,8 +44,8 @@ from .model import (
     log_spaced_loads,
     lumped_actuator,
 )
+from .loop.responses import LoopSpec
 from .requirements import Requirements
-from .responses import LoopSpec
 
 if sys.version_info >= (3, 11):
     import tomllib

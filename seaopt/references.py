@@ -7,7 +7,7 @@ compared against, never to be asserted as optimal.
 
 from __future__ import annotations
 
-from .controller import Design
+from .loop.controller import Design
 
 __all__ = ["PREVIOUS_DESIGN", "REPORT_DESIGN", "REPORT_KD_AT_KP3"]
 

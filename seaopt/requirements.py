@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from .errors import ValidationError
-from .model import check_nonnegative
+from .loop.model import check_nonnegative
 
 __all__ = ["Requirements", "EffortMap"]
 

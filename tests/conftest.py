@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from seaopt.controller import BUTTERWORTH2, NO_DOB, QFilter
-from seaopt.model import TABLE1, lumped_actuator, three_body_actuator
-from seaopt.responses import LoopSpec
+from seaopt.loop.controller import BUTTERWORTH2, NO_DOB, QFilter
+from seaopt.loop.model import TABLE1, lumped_actuator, three_body_actuator
+from seaopt.loop.responses import LoopSpec
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -10,8 +10,8 @@ import pytest
 from conftest import SPECS
 
 from seaopt.check import DENSE, TOLERANCES, _first_dense_crossing, cross_check
-from seaopt.metrics import scenario_metrics
-from seaopt.model import Load
+from seaopt.loop.metrics import scenario_metrics
+from seaopt.loop.model import Load
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
 
 LOADS = (Load(I_l=0.04), Load(I_l=10.0), Load(I_l=0.5, d_l=3.0))

@@ -15,9 +15,9 @@ import pytest
 from numpy.testing import assert_allclose
 
 from seaopt.cli import main
-from seaopt.damping import kd_for_damping
 from seaopt.evaluate import evaluate
-from seaopt.model import TABLE1, lumped_actuator
+from seaopt.loop.damping import kd_for_damping
+from seaopt.loop.model import TABLE1, lumped_actuator
 from seaopt.problem import load_problem
 
 PAPER = Path(__file__).parent.parent / "problems" / "paper.toml"

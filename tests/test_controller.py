@@ -10,7 +10,8 @@ import pytest
 import scipy.signal
 from numpy.testing import assert_allclose
 
-from seaopt.controller import (
+from seaopt.errors import ValidationError
+from seaopt.loop.controller import (
     BUTTERWORTH2,
     Design,
     QFilter,
@@ -18,9 +19,8 @@ from seaopt.controller import (
     feedforward_gain,
     relative_degree,
 )
-from seaopt.errors import ValidationError
-from seaopt.model import TABLE1, lumped_actuator, three_body_actuator
-from seaopt.poly import polyadd
+from seaopt.loop.model import TABLE1, lumped_actuator, three_body_actuator
+from seaopt.loop.poly import polyadd
 
 DAMPED = dataclasses.replace(TABLE1, d_gl=5.0)  # Table 1 with a damped torque sensor
 ORDERS = [1, 2, 3, 4, 5, 8]
@@ -210,7 +210,7 @@ def test_feedforward_gain_is_one(act):
 
 
 def test_no_dob_filter():
-    from seaopt.controller import NO_DOB
+    from seaopt.loop.controller import NO_DOB
 
     # PD only: Q = 0, 1 - Q = 1, always proper, and an order other than 0 is refused
     assert NO_DOB.num(100.0) == [0.0] and NO_DOB.complement_num(100.0) == [1.0] and NO_DOB.den(1.0) == [1.0]

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from seaopt.damping import DampingFit, fit_damping_rule, kd_for_damping, least_damping
 from seaopt.errors import SeaoptError, ValidationError
-from seaopt.model import TABLE1, SEAParams, alphas, lumped_actuator
+from seaopt.loop.damping import DampingFit, fit_damping_rule, kd_for_damping, least_damping
+from seaopt.loop.model import TABLE1, SEAParams, alphas, lumped_actuator
 
 ZETA = 0.875  # report's damping ratio
 DAMPED = dataclasses.replace(TABLE1, d_gl=5.0)

@@ -12,15 +12,15 @@ import numpy as np
 import pytest
 from conftest import lumped_spec
 
-from seaopt import systems
 from seaopt.check import cross_check
 from seaopt.errors import ValidationError
-from seaopt.metrics import scenario_metrics, stability
-from seaopt.model import Load
+from seaopt.loop import systems
+from seaopt.loop.metrics import scenario_metrics, stability
+from seaopt.loop.model import Load
+from seaopt.loop.responses import MAPS, LoopSpec, casadi_map, frequency_response
 from seaopt.problem import load_problem
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
-from seaopt.responses import MAPS, LoopSpec, casadi_map, frequency_response
-from seaopt.solve import Tuner
+from seaopt.tuning.solve import Tuner
 
 T = 0.5e-3  # [s], two samples at 4 kHz
 OMEGA = np.logspace(-1, 4, 200)
@@ -104,14 +104,14 @@ def test_delay_aware_tuning(paper_path):
 def test_loop_delay_is_the_sampled_loop_at_low_frequency(paper_path, samples):
     """The continuous loop with T = (n + 1/2) Ts is the simulated (sampled) loop's low-frequency limit.
 
-    The sampled loop (seaopt.sampled_loop: Tustin controller, ZOH plant, n delay samples) differs
+    The sampled loop (seaopt.timedomain.sampled_loop: Tustin controller, ZOH plant, n delay samples) differs
     from L e^{-j omega T} only by the discretisation: measured 5e-7 at 1 rad/s growing like omega^2
     (1.3e-3 at 50 rad/s) in magnitude, 3e-4 rad in phase at 50 rad/s, where leaving out the hold's
     half sample would cost 6.5e-3 rad.
     """
-    from seaopt.controller import Design
-    from seaopt.sampled_loop import discrete_loop
-    from seaopt.simulate import SimulationSpec
+    from seaopt.loop.controller import Design
+    from seaopt.timedomain.sampled_loop import discrete_loop
+    from seaopt.timedomain.simulate import SimulationSpec
 
     problem = load_problem(paper_path)
     design, load, Ts = Design(Kp=4.6234, Kd=0.02377, wc=542.25), Load(I_l=0.04), 2.5e-4

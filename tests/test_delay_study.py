@@ -5,7 +5,7 @@ step response equals the simulator's to ~1e-12 N m; the eigenvalue delay margin 
 crossover formula's to 1e-4 relative; the H1 estimate of a 25 s linear chirp equals the exact
 discrete closed loop to 0.02 dB / 0.25 deg over 20-190 Hz, where the continuous H_ry is off by
 1.4 dB (no delay sample) and 4.9 dB (one delay sample + 0.1 ms); the delay study's numbers are
-in seaopt.delay_study's docstring.
+in seaopt.timedomain.delay_study's docstring.
 """
 
 from __future__ import annotations
@@ -17,15 +17,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from seaopt.controller import Design
-from seaopt.delay_study import delay_study
-from seaopt.experiments import frf_offset, hold_delay_from_simulation, linear_spec
-from seaopt.metrics import scenario_metrics
-from seaopt.model import Load
+from seaopt.loop.controller import Design
+from seaopt.loop.metrics import scenario_metrics
+from seaopt.loop.model import Load
 from seaopt.problem import load_problem
-from seaopt.sampled_loop import discrete_loop, discrete_metrics, effective_delay, sampled_delay_margin
-from seaopt.signals import step, time_grid
-from seaopt.simulate import SimulationSpec, simulate
+from seaopt.timedomain.delay_study import delay_study
+from seaopt.timedomain.experiments import frf_offset, hold_delay_from_simulation, linear_spec
+from seaopt.timedomain.sampled_loop import (
+    discrete_loop,
+    discrete_metrics,
+    effective_delay,
+    sampled_delay_margin,
+)
+from seaopt.timedomain.signals import step, time_grid
+from seaopt.timedomain.simulate import SimulationSpec, simulate
 
 PAPER = Path(__file__).parent.parent / "problems" / "paper.toml"
 OPTIMUM = Design(Kp=4.6234, Kd=0.02377, wc=542.25)  # the delay-free optimum of paper.toml

@@ -1,4 +1,4 @@
-"""Discrete controllers (seaopt.discretize) against independent constructions.
+"""Discrete controllers (seaopt.timedomain.discretize) against independent constructions.
 
 The continuous controller is rebuilt here from its blocks (python-control
 interconnection of C, Q P_n^-1 and Q, written from formulation.md section 2
@@ -38,12 +38,12 @@ import numpy as np
 import pytest
 from conftest import ROOT, SPECS
 
-from seaopt import discretize as dz
-from seaopt.controller import NO_DOB, Design, QFilter
 from seaopt.errors import SeaoptError, ValidationError
-from seaopt.model import TABLE1, lumped_actuator
+from seaopt.loop.controller import NO_DOB, Design, QFilter
+from seaopt.loop.model import TABLE1, lumped_actuator
+from seaopt.loop.responses import LoopSpec
 from seaopt.problem import load_problem
-from seaopt.responses import LoopSpec
+from seaopt.timedomain import discretize as dz
 
 TS = 2.5e-4  # s, the module default (4 kHz)
 OPT = Design(Kp=4.6234, Kd=0.02377, wc=542.25)  # seaopt optimum of problems/paper.toml

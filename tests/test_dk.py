@@ -18,10 +18,10 @@ import control as ct
 import numpy as np
 import pytest
 
-from seaopt.dk import dk_iteration, fit_scaling, hinf_bisection, scaled_plant
 from seaopt.errors import ValidationError
-from seaopt.hinf_synthesis import _freqresp, _verified_norm
-from seaopt.mu import mu_bounds
+from seaopt.robust.dk import dk_iteration, fit_scaling, hinf_bisection, scaled_plant
+from seaopt.robust.hinf_synthesis import _freqresp, _verified_norm
+from seaopt.robust.mu import mu_bounds
 
 PUBLISHED_FIRST = 1.1818  # Skogestad & Postlethwaite Table 8.2, iteration 1 (D = I)
 PUBLISHED_FINAL = 1.0189  # Table 8.2, iteration 3

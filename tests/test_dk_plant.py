@@ -8,10 +8,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from seaopt.dk_plant import SEA_BLOCKS, DKWeights, ideal_model, sea_plant
 from seaopt.errors import ValidationError
-from seaopt.hinf_synthesis import _freqresp
-from seaopt.model import TABLE1, loaded_plant, lumped_actuator
+from seaopt.loop.model import TABLE1, loaded_plant, lumped_actuator
+from seaopt.robust.dk_plant import SEA_BLOCKS, DKWeights, ideal_model, sea_plant
+from seaopt.robust.hinf_synthesis import _freqresp
 
 
 @pytest.mark.parametrize("uncertainty", ["lft", "cover"])

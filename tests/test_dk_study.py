@@ -14,11 +14,17 @@ import control as ct
 import numpy as np
 import pytest
 
-from seaopt.dk_study import _discretisation_lag, _plant_ss, controller_channels, discrete_controller, dk_study
-from seaopt.model import TABLE1, Load
+from seaopt.loop.model import TABLE1, Load
 from seaopt.plots.dk import dk_figures
 from seaopt.problem import load_problem
 from seaopt.references import PREVIOUS_DESIGN
+from seaopt.robust.dk_study import (
+    _discretisation_lag,
+    _plant_ss,
+    controller_channels,
+    discrete_controller,
+    dk_study,
+)
 
 
 @pytest.fixture(scope="module")

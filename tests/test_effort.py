@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from seaopt.controller import Design
-from seaopt.effort import EffortRule
-from seaopt.metrics import nominal_effort_db
-from seaopt.model import Load
-from seaopt.nlp import EFFORT_INFEASIBLE, TuningNLP
+from seaopt.loop.controller import Design
+from seaopt.loop.metrics import nominal_effort_db
+from seaopt.loop.model import Load
 from seaopt.problem import Bounds, load_problem
-from seaopt.solve import Tuner, backed_off
+from seaopt.tuning.effort import EffortRule
+from seaopt.tuning.nlp import EFFORT_INFEASIBLE, TuningNLP
+from seaopt.tuning.solve import Tuner, backed_off
 
 
 @pytest.fixture(scope="module")

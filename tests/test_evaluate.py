@@ -9,7 +9,7 @@ import math
 import pytest
 
 from seaopt.evaluate import check_requirements, evaluate
-from seaopt.model import TABLE1
+from seaopt.loop.model import TABLE1
 from seaopt.problem import load_problem, problem_from_dict
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
 from seaopt.requirements import Requirements

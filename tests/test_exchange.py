@@ -15,15 +15,15 @@ import pytest
 from numpy.testing import assert_allclose
 
 from seaopt.evaluate import evaluate
-from seaopt.exchange import dip_bottom, refined
-from seaopt.guess import grid_guess
-from seaopt.metrics import crossings
-from seaopt.model import Load
+from seaopt.loop.metrics import crossings
+from seaopt.loop.model import Load
+from seaopt.loop.responses import dc_value, frequency_response
 from seaopt.problem import load_problem
 from seaopt.references import REPORT_DESIGN
-from seaopt.responses import dc_value, frequency_response
-from seaopt.samples import BAND_MARGIN, Samples
-from seaopt.solve import Tuner, backed_off
+from seaopt.tuning.exchange import dip_bottom, refined
+from seaopt.tuning.guess import grid_guess
+from seaopt.tuning.samples import BAND_MARGIN, Samples
+from seaopt.tuning.solve import Tuner, backed_off
 
 
 def _variant(paper_path, loads=(0.04,), design_load=0.04):

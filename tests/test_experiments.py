@@ -16,9 +16,12 @@ import numpy as np
 import pytest
 
 from seaopt.cli import main
-from seaopt.controller import Design
 from seaopt.errors import ValidationError
-from seaopt.experiments import (
+from seaopt.loop.controller import Design
+from seaopt.plots import save
+from seaopt.plots.time import frf_overlay, time_window
+from seaopt.problem import load_problem
+from seaopt.timedomain.experiments import (
     chirp_experiment,
     comparison_designs,
     frf_coherence,
@@ -30,11 +33,8 @@ from seaopt.experiments import (
     step_experiment,
     window,
 )
-from seaopt.plots import save
-from seaopt.plots.time import frf_overlay, time_window
-from seaopt.problem import load_problem
-from seaopt.sampled_loop import discrete_loop
-from seaopt.simulate import SimulationSpec
+from seaopt.timedomain.sampled_loop import discrete_loop
+from seaopt.timedomain.simulate import SimulationSpec
 
 PAPER = Path(__file__).parent.parent / "problems" / "paper.toml"
 OPTIMUM = Design(Kp=4.6234, Kd=0.02377, wc=542.25)  # the tuned optimum of paper.toml

@@ -8,10 +8,10 @@ import control as ct
 import numpy as np
 import pytest
 
-from seaopt import hinf
-from seaopt.controller import BUTTERWORTH2
 from seaopt.errors import SeaoptError, ValidationError
-from seaopt.hinf import (
+from seaopt.loop.controller import BUTTERWORTH2
+from seaopt.robust import hinf
+from seaopt.robust.hinf import (
     REPORT_WEIGHTS,
     MixedSensitivityWeights,
     branch_responses,
@@ -19,7 +19,7 @@ from seaopt.hinf import (
     mixed_sensitivity_peak,
     mixed_sensitivity_systems,
 )
-from seaopt.hinf_synthesis import SynthesisPlant, fixed_structure_cost, full_order_synthesis
+from seaopt.robust.hinf_synthesis import SynthesisPlant, fixed_structure_cost, full_order_synthesis
 
 # formulation.md section 6 (the report's previous H-infinity design): w_c = 105.40 rad/s, peak about 0.857
 REF_WC = 105.40
@@ -114,7 +114,10 @@ def test_column_reading_route():
     # 400 points per decade, run once while writing this test. The column minimum is smooth, not a kink:
     # refinement converges only linearly, so two re-solves leave route (a) 2e-3 off (99.93 rad/s)
     assert res.wc == pytest.approx(100.1304, rel=5e-3)
-    assert res.control_wc == pytest.approx(100.1304, rel=1e-6)
+    # route (b) minimises scipy's H-infinity norm, which bisects to a relative tolerance of 1e-6; near a
+    # smooth minimum a value error eps moves the argmin by O(sqrt(eps)), so its location is known to
+    # about 1e-3 (two machines gave 100.1304 and 100.1305), its value to the norm's own tolerance
+    assert res.control_wc == pytest.approx(100.1304, rel=2e-3)
     assert res.peak == pytest.approx(1.0502862, rel=1e-5)
     assert res.refinements == 2 and not res.converged and not res.success
 

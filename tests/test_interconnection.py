@@ -10,20 +10,20 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from seaopt.controller import BUTTERWORTH2, NO_DOB, Design
 from seaopt.errors import ValidationError
-from seaopt.interconnection import (
+from seaopt.loop.controller import BUTTERWORTH2, NO_DOB, Design
+from seaopt.loop.model import TABLE1, Load, lumped_actuator
+from seaopt.loop.responses import LoopSpec, frequency_response
+from seaopt.loop.systems import actuator_block, dob_block, pd_block
+from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
+from seaopt.robust.interconnection import (
     PerformanceWeight,
     controller_rp_matrix,
     nominal_factors,
     own_reference,
     robust_setup,
 )
-from seaopt.model import TABLE1, Load, lumped_actuator
-from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
-from seaopt.responses import LoopSpec, frequency_response
-from seaopt.systems import actuator_block, dob_block, pd_block
-from seaopt.uncertainty import DEFAULT_RANGE
+from seaopt.robust.uncertainty import DEFAULT_RANGE
 
 ACT = lumped_actuator(TABLE1)
 SPEC = LoopSpec(ACT, ACT, BUTTERWORTH2)

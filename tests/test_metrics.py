@@ -9,9 +9,9 @@ import pytest
 from conftest import SPECS, lumped_spec
 from numpy.testing import assert_allclose
 
-from seaopt.controller import Design
-from seaopt.metrics import MetricGrid, crossings, peak, scenario_metrics, stability
-from seaopt.model import TABLE1, Load
+from seaopt.loop.controller import Design
+from seaopt.loop.metrics import MetricGrid, crossings, peak, scenario_metrics, stability
+from seaopt.loop.model import TABLE1, Load
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
 
 # --- an independent evaluator: Table 1 polynomials typed in from formulation.md section 1 ---

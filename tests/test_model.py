@@ -10,7 +10,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from seaopt.errors import SeaoptError, ValidationError
-from seaopt.model import (
+from seaopt.loop.model import (
     TABLE1,
     Load,
     SEAParams,
@@ -21,7 +21,7 @@ from seaopt.model import (
     three_body_actuator,
     three_body_state_space,
 )
-from seaopt.poly import real_coeffs
+from seaopt.loop.poly import real_coeffs
 
 # Parameter sets. TABLE1: report Table 1. DAMPED: Table 1 with a damped torque sensor (d_gl > 0).
 # CJT: CENTAURO medium joint of the Compliant Joint Toolbox (k_g = 25e3, d_mg = 300, formulation.md

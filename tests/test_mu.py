@@ -8,7 +8,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from seaopt.errors import ValidationError
-from seaopt.mu import mu_bounds, sigma_max
+from seaopt.robust.mu import mu_bounds, sigma_max
 
 SCALARS2 = [(1, 1), (1, 1)]
 

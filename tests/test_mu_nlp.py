@@ -10,18 +10,18 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from seaopt.controller import Design
 from seaopt.evaluate import evaluate
-from seaopt.guess import grid_guess
-from seaopt.interconnection import robust_setup
-from seaopt.model import log_spaced_loads
-from seaopt.mu import mu_bounds
-from seaopt.mu_nlp import N_REFINE, T_PULL, MuNLP, dense_mu_peak, without_requirements
-from seaopt.mu_study import MuDesign
-from seaopt.nlp import NLPStructure, TuningNLP
-from seaopt.nlp_extension import Extension
+from seaopt.loop.controller import Design
+from seaopt.loop.model import log_spaced_loads
 from seaopt.problem import load_problem
-from seaopt.solve import Tuner, backed_off
+from seaopt.robust.interconnection import robust_setup
+from seaopt.robust.mu import mu_bounds
+from seaopt.robust.mu_nlp import N_REFINE, T_PULL, MuNLP, dense_mu_peak, without_requirements
+from seaopt.robust.mu_study import MuDesign
+from seaopt.tuning.guess import grid_guess
+from seaopt.tuning.nlp import NLPStructure, TuningNLP
+from seaopt.tuning.nlp_extension import Extension
+from seaopt.tuning.solve import Tuner, backed_off
 
 PROBLEM = load_problem("problems/paper_robust.toml")
 PAPER = load_problem("problems/paper.toml")

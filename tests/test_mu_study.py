@@ -8,11 +8,11 @@ import matplotlib
 import numpy as np
 import pytest
 
-from seaopt.controller import Design
-from seaopt.interconnection import robust_setup
-from seaopt.mu_study import SWEEP, DesignMu, analyse_design, mu_figures, mu_study
+from seaopt.loop.controller import Design
 from seaopt.problem import load_problem
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
+from seaopt.robust.interconnection import robust_setup
+from seaopt.robust.mu_study import SWEEP, DesignMu, analyse_design, mu_figures, mu_study
 
 matplotlib.use("Agg")
 
@@ -108,9 +108,9 @@ def test_generic_lti_controller_route_matches_the_pd_dob_route() -> None:
     # the PD + DOB law is a proper 2-input controller, so both routes must agree exactly
     import control as ct
 
-    from seaopt.metrics import stability
-    from seaopt.model import Load
-    from seaopt.mu_lti import analyse_controller
+    from seaopt.loop.metrics import stability
+    from seaopt.loop.model import Load
+    from seaopt.robust.mu_lti import analyse_controller
 
     spec, act = PAPER.spec(), PAPER.spec().nominal
     d = Design(Kp=4.0, Kd=0.0, wc=400.0)
@@ -139,9 +139,9 @@ def test_real_parameter_boundary_is_where_the_poles_cross(delay: float, design: 
     # which the pole-based evaluator (metrics.stability, an independent route) confirms at +-0.1 %
     import dataclasses
 
-    from seaopt.metrics import stability
-    from seaopt.model import Load
-    from seaopt.mu_study import real_parametric_range
+    from seaopt.loop.metrics import stability
+    from seaopt.loop.model import Load
+    from seaopt.robust.mu_study import real_parametric_range
 
     problem = dataclasses.replace(PAPER, loop_delay_s=delay)
     lo, hi = real_parametric_range(problem, SETUP, design)
@@ -152,6 +152,6 @@ def test_real_parameter_boundary_is_where_the_poles_cross(delay: float, design: 
 
 
 def test_real_parameter_range_without_delay_is_every_inertia() -> None:
-    from seaopt.mu_study import real_parametric_range
+    from seaopt.robust.mu_study import real_parametric_range
 
     assert real_parametric_range(PAPER, SETUP, REPORT_DESIGN) == (0.0, np.inf)

@@ -14,11 +14,11 @@ matplotlib.use("Agg")  # the functions use the OO API; this only guards against 
 
 from seaopt import plots  # noqa: E402
 from seaopt.errors import SeaoptError, ValidationError  # noqa: E402
-from seaopt.guess import grid_guess  # noqa: E402
-from seaopt.model import log_spaced_loads  # noqa: E402
+from seaopt.loop.model import log_spaced_loads  # noqa: E402
 from seaopt.problem import load_problem  # noqa: E402
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN  # noqa: E402
-from seaopt.solve import Tuner  # noqa: E402
+from seaopt.tuning.guess import grid_guess  # noqa: E402
+from seaopt.tuning.solve import Tuner  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -95,7 +95,7 @@ def test_bode_family_nominal_off_and_values(problem):
     fig = plots.bode_family(spec, "H_dy", [REPORT_DESIGN], LOADS, omega, nominal=False)
     lines = fig.axes[0].get_lines()
     assert len(lines) == len(LOADS)
-    from seaopt.responses import frequency_response
+    from seaopt.loop.responses import frequency_response
 
     h = frequency_response(spec, "H_dy", REPORT_DESIGN, omega, LOADS[0])
     np.testing.assert_allclose(lines[0].get_ydata(), 20 * np.log10(np.abs(h)), rtol=1e-12)
@@ -154,7 +154,7 @@ def test_plots_is_a_leaf():
 
 
 def test_damping_rule_figure(tmp_path, tuned):
-    from seaopt.model import TABLE1, lumped_actuator
+    from seaopt.loop.model import TABLE1, lumped_actuator
 
     fit, _ = tuned
     fig = plots.damping_rule(lumped_actuator(TABLE1), fit, points=41)

@@ -1,4 +1,4 @@
-"""Polynomial helpers and the exact DC limits of :class:`seaopt.poly.Leading`."""
+"""Polynomial helpers and the exact DC limits of :class:`seaopt.loop.poly.Leading`."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from seaopt.poly import Leading, polyadd, polymul, polyscale, polyval, real_coeffs, strip_origin
+from seaopt.loop.poly import Leading, polyadd, polymul, polyscale, polyval, real_coeffs, strip_origin
 
 # Coefficient lists, highest power first; lengths 1..5 so that padding is exercised.
 POLYS = [

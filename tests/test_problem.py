@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from seaopt.controller import BUTTERWORTH2, QFilter
 from seaopt.errors import ProblemFileError, SeaoptError, ValidationError
-from seaopt.model import TABLE1, Load
+from seaopt.loop.controller import BUTTERWORTH2, QFilter
+from seaopt.loop.model import TABLE1, Load
 from seaopt.problem import Bounds, Grid, TuningProblem, load_problem, problem_from_dict
 from seaopt.requirements import Requirements
 

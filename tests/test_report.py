@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 
 from seaopt.cli import main
-from seaopt.metrics import scenario_metrics
+from seaopt.loop.metrics import scenario_metrics
 from seaopt.problem import load_problem
-from seaopt.report import (
+from seaopt.report.build import (
     COMPARISON_LOADS,
     SECTIONS,
     Section,
@@ -60,7 +60,7 @@ def test_tables_equal_the_evaluator(written):
     data = json.loads((out / "results.json").read_text())
     problem = load_problem(PAPER)
     design = data["tuned"]["design"]
-    from seaopt.controller import Design
+    from seaopt.loop.controller import Design
 
     d = Design(**design)
     for row, load in zip(data["metrics"]["seaopt"], COMPARISON_LOADS, strict=True):

@@ -9,11 +9,9 @@ import pytest
 from conftest import SPECS, lumped_spec
 from numpy.testing import assert_allclose
 
-from seaopt.controller import Design
-from seaopt.model import Load
-from seaopt.references import PREVIOUS_DESIGN as PREVIOUS
-from seaopt.references import REPORT_DESIGN as REPORT
-from seaopt.responses import (
+from seaopt.loop.controller import Design
+from seaopt.loop.model import Load
+from seaopt.loop.responses import (
     MAPS,
     build_factors,
     casadi_map,
@@ -24,6 +22,8 @@ from seaopt.responses import (
     response_function,
     return_difference,
 )
+from seaopt.references import PREVIOUS_DESIGN as PREVIOUS
+from seaopt.references import REPORT_DESIGN as REPORT
 
 OMEGA = np.logspace(-1, 5, 240)
 LOADS = [None, Load(I_l=0.04), Load(I_l=10.0), Load(I_l=0.5, d_l=3.0)]
@@ -150,7 +150,7 @@ def test_characteristic_polynomial_is_return_difference_numerator(spec, load):
 
     D = return_difference(build_factors(spec, ratio, design.Kp, design.Kd, design.wc,
                                         None if load is None else (load.I_l, load.d_l)))
-    from seaopt.model import loaded_plant
+    from seaopt.loop.model import loaded_plant
 
     if load is None:
         Dp = spec.nominal.den

@@ -11,18 +11,18 @@ import control as ct
 import numpy as np
 import pytest
 
-from seaopt.controller import BUTTERWORTH2, Design
-from seaopt.discretize import discretize
 from seaopt.errors import SeaoptError, ValidationError
-from seaopt.model import TABLE1, Load, loaded_plant, lumped_actuator, three_body_actuator
+from seaopt.loop.controller import BUTTERWORTH2, Design
+from seaopt.loop.model import TABLE1, Load, loaded_plant, lumped_actuator, three_body_actuator
+from seaopt.loop.responses import LoopSpec, frequency_response
+from seaopt.loop.systems import closed_loop
 from seaopt.references import PREVIOUS_DESIGN
-from seaopt.responses import LoopSpec, frequency_response
-from seaopt.signals import chirp, step, step_metrics, time_grid
-from seaopt.simulate import SimulationSpec, _lumped_plant, simulate
-from seaopt.systems import closed_loop
+from seaopt.timedomain.discretize import discretize
+from seaopt.timedomain.signals import chirp, step, step_metrics, time_grid
+from seaopt.timedomain.simulate import SimulationSpec, _lumped_plant, simulate
 
 # the module itself (a package-level re-export of the function `simulate` would shadow the attribute)
-sim = importlib.import_module("seaopt.simulate")
+sim = importlib.import_module("seaopt.timedomain.simulate")
 
 #: the report's optimum as printed in its simulation section (Kp, Kd, wc), and the previous design
 PAPER = Design(Kp=4.6234, Kd=0.02377, wc=542.25)

@@ -11,7 +11,7 @@ import pytest
 
 from seaopt.evaluate import evaluate
 from seaopt.problem import load_problem
-from seaopt.solve import IPOPT_STATUS, Tuner, tune
+from seaopt.tuning.solve import IPOPT_STATUS, Tuner, tune
 
 assert casadi.has_nlpsol("ipopt"), "IPOPT must be present: solver tests may not skip"
 
@@ -154,7 +154,7 @@ def test_modes_agree(paper):
     for r in (rule, equal, at_least):
         assert r.status == "optimal", r.message
     # with the damping held exactly at 0.875, K_d is the exact rule (no fit error)
-    from seaopt.damping import kd_for_damping
+    from seaopt.loop.damping import kd_for_damping
 
     kd_exact = kd_for_damping(paper.spec().nominal, equal.design.Kp, paper.damping_ratio)
     assert equal.design.Kd == pytest.approx(kd_exact, rel=1e-7)

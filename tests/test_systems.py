@@ -1,8 +1,8 @@
-"""The block-diagram route (seaopt.systems, python-control) against the closed forms.
+"""The block-diagram route (seaopt.loop.systems, python-control) against the closed forms.
 
 Three evaluators of the same maps must agree pointwise: the state-space
 interconnection built here from the blocks, the numpy closed forms and the
-CasADi closed forms of seaopt.responses. Measured with this suite (max over
+CasADi closed forms of seaopt.loop.responses. Measured with this suite (max over
 the 48 scenarios below, 300 points on 0.1 ... 1e5 rad/s, against numpy,
 CasADi and an 80-bit extended-precision evaluation alike): H_ry 4.3e-12,
 H_dy 3.1e-11, H_ny 4.5e-12, H_ru 4.4e-12, L 3.9e-11, all at 0.1 rad/s, and
@@ -24,11 +24,11 @@ import pytest
 from scipy.linalg import matrix_balance
 from scipy.optimize import linear_sum_assignment
 
-from seaopt import systems
-from seaopt.controller import BUTTERWORTH2, Design, QFilter
-from seaopt.model import TABLE1, Actuator, Load, lumped_actuator, three_body_actuator
-from seaopt.poly import real_coeffs
-from seaopt.responses import (
+from seaopt.loop import systems
+from seaopt.loop.controller import BUTTERWORTH2, Design, QFilter
+from seaopt.loop.model import TABLE1, Actuator, Load, lumped_actuator, three_body_actuator
+from seaopt.loop.poly import real_coeffs
+from seaopt.loop.responses import (
     MAPS,
     LoopSpec,
     casadi_map,

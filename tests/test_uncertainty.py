@@ -9,9 +9,9 @@ import pytest
 from numpy.testing import assert_allclose
 
 from seaopt.errors import ValidationError
-from seaopt.model import TABLE1, loaded_plant, lumped_actuator
-from seaopt.poly import polyval
-from seaopt.uncertainty import (
+from seaopt.loop.model import TABLE1, loaded_plant, lumped_actuator
+from seaopt.loop.poly import polyval
+from seaopt.robust.uncertainty import (
     DEFAULT_RANGE,
     LoadRange,
     error_envelope,

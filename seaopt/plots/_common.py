@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import SeaoptError
-from ..model import Load
+from ..loop.model import Load
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure

@@ -6,8 +6,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..damping import DampingFit, kd_for_damping
-from ..model import Actuator
+from ..loop.damping import DampingFit, kd_for_damping
+from ..loop.model import Actuator
 from ._common import _mpl
 
 if TYPE_CHECKING:
@@ -24,7 +24,7 @@ def damping_rule(nominal: Actuator, fit: DampingFit, points: int = 201) -> Figur
     nominal : Actuator
         Nominal actuator (``P_n``).
     fit : DampingFit
-        The fit (:func:`seaopt.damping.fit_damping_rule`); its interval sets the ``K_p`` axis.
+        The fit (:func:`seaopt.loop.damping.fit_damping_rule`); its interval sets the ``K_p`` axis.
     points : int
         ``K_p`` samples of the exact curve.
 
@@ -34,8 +34,8 @@ def damping_rule(nominal: Actuator, fit: DampingFit, points: int = 201) -> Figur
 
     Examples
     --------
-    >>> from seaopt.damping import fit_damping_rule
-    >>> from seaopt.model import TABLE1, lumped_actuator
+    >>> from seaopt.loop.damping import fit_damping_rule
+    >>> from seaopt.loop.model import TABLE1, lumped_actuator
     >>> act = lumped_actuator(TABLE1)
     >>> fig = damping_rule(act, fit_damping_rule(act, 0.0, 5.0, degree=4, points=11), points=21)
     >>> fig.axes[0].get_ylabel()

@@ -6,7 +6,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..dk_study import DKStudy
+from ..robust.dk_study import DKStudy
 from ._common import DESIGN_STYLES, _db, _mpl
 
 if TYPE_CHECKING:

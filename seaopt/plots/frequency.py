@@ -8,10 +8,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..controller import Design
 from ..errors import ValidationError
-from ..model import Load
-from ..responses import MAPS, LoopSpec, frequency_response
+from ..loop.controller import Design
+from ..loop.model import Load
+from ..loop.responses import MAPS, LoopSpec, frequency_response
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -84,7 +84,7 @@ def bode_family(
     spec : LoopSpec or sequence of LoopSpec
         Loop structure, or one per design (e.g. with and without the DOB).
     name : str
-        One of :data:`seaopt.responses.MAPS`.
+        One of :data:`seaopt.loop.responses.MAPS`.
     designs : sequence of Design
         1 to 4 designs, drawn solid, dashed, dotted, dash-dotted.
     loads : sequence of Load
@@ -107,8 +107,8 @@ def bode_family(
 
     Examples
     --------
-    >>> from seaopt.controller import BUTTERWORTH2
-    >>> from seaopt.model import TABLE1, log_spaced_loads, lumped_actuator
+    >>> from seaopt.loop.controller import BUTTERWORTH2
+    >>> from seaopt.loop.model import TABLE1, log_spaced_loads, lumped_actuator
     >>> from seaopt.references import REPORT_DESIGN
     >>> act = lumped_actuator(TABLE1)
     >>> spec = LoopSpec(act, act, BUTTERWORTH2)
@@ -228,8 +228,8 @@ def nyquist(
 
     Examples
     --------
-    >>> from seaopt.controller import BUTTERWORTH2
-    >>> from seaopt.model import TABLE1, Load, lumped_actuator
+    >>> from seaopt.loop.controller import BUTTERWORTH2
+    >>> from seaopt.loop.model import TABLE1, Load, lumped_actuator
     >>> from seaopt.references import REPORT_DESIGN
     >>> act = lumped_actuator(TABLE1)
     >>> fig = nyquist(LoopSpec(act, act, BUTTERWORTH2), REPORT_DESIGN, [Load(I_l=0.04), Load(I_l=10.0)])

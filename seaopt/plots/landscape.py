@@ -8,15 +8,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..evaluate import REQUIREMENT_INFO
-from ..guess import GridGuess, Landscape, grid_bounds, landscape
 from ..problem import TuningProblem
 from ..requirements import Requirements
+from ..tuning.guess import GridGuess, Landscape, grid_bounds, landscape
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from ..solve import TuneResult
+    from ..tuning.solve import TuneResult
 
 from ._common import _mpl
 
@@ -180,7 +180,7 @@ def objective_landscape(
         Bounds, loads, requirements and objective.
     kd_of : callable
         ``K_d`` [s] for an array of ``K_p`` [-]: the damping rule used, e.g.
-        ``seaopt.solve.Tuner().fit(problem)``.
+        ``seaopt.tuning.solve.Tuner().fit(problem)``.
     result : TuneResult, optional
         Marks its initial guess (green cross) and design (red star).
     guess : GridGuess, optional
@@ -200,9 +200,9 @@ def objective_landscape(
     Examples
     --------
     >>> import dataclasses
-    >>> from seaopt.model import TABLE1
+    >>> from seaopt.loop.model import TABLE1
     >>> from seaopt.problem import problem_from_dict
-    >>> from seaopt.solve import Tuner
+    >>> from seaopt.tuning.solve import Tuner
     >>> p = problem_from_dict({"plant": dataclasses.asdict(TABLE1), "loads": {"I_l": [0.04]}})
     >>> fig = objective_landscape(p, Tuner().fit(p), shape=(8, 8))
     >>> fig.axes[0].get_xlabel()

@@ -7,14 +7,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..interconnection import RobustSetup
-from ..model import Actuator
-from ..uncertainty import relative_error
+from ..loop.model import Actuator
+from ..robust.interconnection import RobustSetup
+from ..robust.uncertainty import relative_error
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from ..mu_study import DesignMu, MuStudy
+    from ..robust.mu_study import DesignMu, MuStudy
 
 from ._common import DESIGN_STYLES, _mpl
 
@@ -27,7 +27,7 @@ def mu_curves(views: Sequence[DesignMu], *, multiplicative: bool = False) -> Fig
     Parameters
     ----------
     views : sequence of DesignMu
-        One per design (:func:`seaopt.mu_study.analyse_design`), each its own colour.
+        One per design (:func:`seaopt.robust.mu_study.analyse_design`), each its own colour.
     multiplicative : bool
         Also draw the RS and RP mu of the multiplicative cover (dash-dotted, right panel).
 
@@ -93,6 +93,6 @@ def uncertainty_cover(setup: RobustSetup, act: Actuator, omega: np.ndarray | Non
 
 
 def mu_figures(study: MuStudy) -> dict[str, Figure]:
-    """Every figure of a :class:`~seaopt.mu_study.MuStudy`: ``{"mu": ..., "cover": ...}``."""
+    """Every figure of a :class:`~seaopt.robust.mu_study.MuStudy`: ``{"mu": ..., "cover": ...}``."""
     return {"mu": mu_curves(study.designs, multiplicative=True),
             "cover": uncertainty_cover(study.setup, study.actuator)}

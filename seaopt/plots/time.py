@@ -8,11 +8,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..controller import Design
 from ..errors import ValidationError
-from ..model import Load
-from ..responses import LoopSpec, frequency_response
-from ..simulate import SimulationResult
+from ..loop.controller import Design
+from ..loop.model import Load
+from ..loop.responses import LoopSpec, frequency_response
+from ..timedomain.simulate import SimulationResult
 from ._common import _db, _mpl
 
 if TYPE_CHECKING:
@@ -27,7 +27,7 @@ def time_window(results: Mapping[str, SimulationResult], t0: float = 10.0, t1: f
     Parameters
     ----------
     results : mapping of str to SimulationResult
-        Name -> run (e.g. :func:`seaopt.experiments.chirp_experiment`), 1 to 8 runs.
+        Name -> run (e.g. :func:`seaopt.timedomain.experiments.chirp_experiment`), 1 to 8 runs.
     t0, t1 : float
         Window [s], ``t0 < t1``, inside every run.
 
@@ -69,7 +69,7 @@ def frf_overlay(
     omega : numpy.ndarray
         Frequencies of the estimate [rad/s], > 0.
     H_est : numpy.ndarray
-        Complex estimate (:func:`seaopt.experiments.frf_estimate`).
+        Complex estimate (:func:`seaopt.timedomain.experiments.frf_estimate`).
     spec : LoopSpec
         Loop structure of the theory (its own ``delay`` is replaced).
     design : Design
@@ -82,7 +82,7 @@ def frf_overlay(
         Legend entry of the estimate.
     models : mapping of str to numpy.ndarray, optional
         Further model responses on ``omega`` (e.g. the exact discrete closed loop,
-        :func:`seaopt.sampled_loop.discrete_loop`), drawn dotted.
+        :func:`seaopt.timedomain.sampled_loop.discrete_loop`), drawn dotted.
 
     Returns
     -------

@@ -1,0 +1,440 @@
+"""Closed-loop maps of the PD + DOB torque loop, written once (formulation.md section 3).
+
+Each map is one function of a :class:`Factors` record: the plant, the
+nominal model, the filter and the PD law as *values* of some arithmetic type.
+Three evaluators supply those values:
+
+- :func:`frequency_response` - numpy complex arrays on a frequency grid;
+- :func:`casadi_map` - CasADi ``(re, im)`` pairs (:class:`seaopt.loop.cx.Cx`),
+  symbolic in ``Kp, Kd, wc``, the load and the frequency;
+- :func:`dc_value` / :func:`casadi_dc_value` - leading terms at ``s = 0``
+  (:class:`seaopt.loop.poly.Leading`), for exact DC limits where a free load makes
+  the maps 0/0 at the origin.
+
+A fourth, independent route (the block diagram in python-control) lives in
+:mod:`seaopt.loop.systems`; the tests hold all of them to each other.
+
+The return difference is written ``D = (1 - Q) + P (Q / P_n + C)`` rather
+than ``1 + delta Q + P C``: the two are equal, but every term of the former
+vanishes like ``s`` at the origin for a free load, so nothing cancels there.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .controller import Design, QFilter, check_proper, feedforward_gain
+from .cx import Cx
+from .model import Actuator, Load, check_nonnegative, loaded_plant
+from .poly import Leading, polyadd, polymul, polyval
+
+__all__ = [
+    "MAPS",
+    "LoopSpec",
+    "Factors",
+    "FactorPolynomials",
+    "factor_polynomials",
+    "evaluate_factors",
+    "build_factors",
+    "response_function",
+    "cx_polyval",
+    "MAP_FUNCTIONS",
+    "frequency_response",
+    "frequency_responses",
+    "batch_response",
+    "casadi_map",
+    "dc_value",
+    "casadi_dc_value",
+    "characteristic_polynomial",
+]
+
+#: Names of the closed-loop maps, in a fixed order.
+MAPS = ("H_ry", "H_dy", "H_ny", "H_ru", "H_qly", "L")
+
+
+@dataclass(frozen=True)
+class LoopSpec:
+    """Structure of the loop, independent of the tunables and the load.
+
+    Parameters
+    ----------
+    actuator : Actuator
+        The plant being controlled (lumped, or three-body for robustness checks).
+    nominal : Actuator
+        The model inside the DOB (``P_n``) and the feedforward; usually the lumped one.
+    filt : QFilter
+        Shape of ``Q``.
+    delay : float
+        Loop delay ``T`` [s], >= 0: the plant receives the command ``u`` delayed,
+        ``P(s) e^{-sT}`` (the input disturbance enters before the delay). Exact on a
+        frequency grid (the factor ``e^{-j omega T}``; no Pade approximation is needed
+        there); the python-control cross-check uses a high-order Pade block.
+    """
+
+    actuator: Actuator
+    nominal: Actuator
+    filt: QFilter
+    delay: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_proper(self.filt, self.nominal)
+        check_nonnegative("controller", "loop_delay_s", self.delay, "s")
+
+    @property
+    def lam(self) -> float:
+        """Feedforward gain ``lambda = 1 / P_n(0)``."""
+        return feedforward_gain(self.nominal)
+
+
+@dataclass(frozen=True)
+class Factors:
+    """The building blocks of every map, as values of one arithmetic type.
+
+    ``P`` is the loaded plant (``P_n``-like for the nominal loop), ``Pact`` the
+    load-locked actuator, ``Pql`` the load-motion-to-torque map, ``Sq = 1 - Q``
+    and ``gain = lambda + K_p``.
+    """
+
+    P: Any
+    Pn: Any
+    Pact: Any
+    Pql: Any
+    Q: Any
+    Sq: Any
+    C: Any
+    gain: Any
+
+
+Ratio = Callable[[Sequence[Any], Sequence[Any]], Any]
+
+
+@dataclass(frozen=True)
+class FactorPolynomials:
+    """Each factor of :class:`Factors` as ``(numerator, denominator)``, highest power first.
+
+    The polynomials of one design and load, before any arithmetic type turns them into
+    values; ``nominal`` marks the nominal loop, where the plant is ``P_n`` itself.
+    """
+
+    P: tuple[Sequence[Any], Sequence[Any]]
+    Pn: tuple[Sequence[Any], Sequence[Any]]
+    Pact: tuple[Sequence[Any], Sequence[Any]]
+    Pql: tuple[Sequence[Any], Sequence[Any]]
+    Q: tuple[Sequence[Any], Sequence[Any]]
+    Sq: tuple[Sequence[Any], Sequence[Any]]
+    C: tuple[Sequence[Any], Sequence[Any]]
+    gain: tuple[Sequence[Any], Sequence[Any]]
+    nominal: bool
+
+
+def factor_polynomials(
+    spec: LoopSpec, Kp: Any, Kd: Any, wc: Any, load: tuple[Any, Any] | None
+) -> FactorPolynomials:
+    """The polynomials of :class:`Factors` (``load = (I_l, d_l)``, or ``None`` for the nominal loop)."""
+    act, nom, filt = spec.actuator, spec.nominal, spec.filt
+    pn = (nom.torque_num, nom.den)
+    # the nominal loop is the design model's own: P_n and its load-motion map
+    plant = nom if load is None else act
+    qden = filt.den(wc)
+    return FactorPolynomials(
+        P=pn if load is None else loaded_plant(act, load[0], load[1]),
+        Pn=pn,
+        Pact=pn if load is None else (act.torque_num, act.den),
+        Pql=(polymul(plant.velocity_num, [1.0, 0.0]), plant.den),
+        Q=(filt.num(wc), qden),
+        Sq=(filt.complement_num(wc), qden),
+        C=([Kd, Kp], [1.0]),
+        gain=([spec.lam + Kp], [1.0]),
+        nominal=load is None,
+    )
+
+
+def evaluate_factors(polys: FactorPolynomials, ratio: Ratio, delay: Any = None) -> Factors:
+    """:class:`Factors` with ``ratio(num, den)`` turning ``polys`` into values.
+
+    ``delay`` is the value of ``e^{-sT}`` in the same arithmetic (``None``: no delay); it
+    multiplies the plant as the controller sees it, never the model ``P_n`` inside the DOB.
+    """
+    Pn = ratio(*polys.Pn)
+    P, Pact = (Pn, Pn) if polys.nominal else (ratio(*polys.P), ratio(*polys.Pact))
+    if delay is not None:
+        P, Pact = P * delay, Pact * delay
+    return Factors(
+        P=P,
+        Pn=Pn,
+        Pact=Pact,
+        Pql=ratio(*polys.Pql),
+        Q=ratio(*polys.Q),
+        Sq=ratio(*polys.Sq),
+        C=ratio(*polys.C),
+        gain=ratio(*polys.gain),
+    )
+
+
+def build_factors(
+    spec: LoopSpec,
+    ratio: Ratio,
+    Kp: Any,
+    Kd: Any,
+    wc: Any,
+    load: tuple[Any, Any] | None,
+    delay: Any = None,
+) -> Factors:
+    """Assemble :class:`Factors` with ``ratio(num, den)`` turning polynomials into values.
+
+    ``load = (I_l, d_l)`` gives the loaded plant, ``None`` the nominal one (``P = P_n``).
+    ``delay`` is the value of ``e^{-sT}`` in the same arithmetic (``None``: no delay); it
+    multiplies the plant as the controller sees it, never the model ``P_n`` inside the DOB.
+    """
+    return evaluate_factors(factor_polynomials(spec, Kp, Kd, wc, load), ratio, delay)
+
+
+def return_difference(f: Factors) -> Any:
+    """``D = 1 + delta Q + P C``; ``1 + L = D / (1 - Q)``."""
+    return f.Sq + f.P * (f.Q / f.Pn + f.C)
+
+
+def h_ry(f: Factors) -> Any:
+    """Reference tracking ``H_ry = (lambda + K_p) P / D``."""
+    return f.gain * f.P / return_difference(f)
+
+
+def h_dy(f: Factors) -> Any:
+    """Input-disturbance rejection ``H_dy = (1 - Q) P / D``."""
+    return f.Sq * f.P / return_difference(f)
+
+
+def h_ny(f: Factors) -> Any:
+    """Measurement-noise transmission ``H_ny = -P (C + Q P_n^-1) / D``."""
+    return -(f.P * (f.C + f.Q / f.Pn)) / return_difference(f)
+
+
+def h_ru(f: Factors) -> Any:
+    """Effort ``H_ru = (lambda + K_p) / D`` (plant input per reference)."""
+    return f.gain / return_difference(f)
+
+
+def h_qly(f: Factors) -> Any:
+    """Transparency ``H_qly = (1 - Q) P_ql / (1 + P_n C)``: torque per imposed load motion.
+
+    Written with the load-locked actuator ``Pact`` in place of ``P`` in ``D``;
+    for the lumped model ``Pact = P_n`` and the denominator is ``1 + P_n C``.
+    """
+    return f.Sq * f.Pql / (f.Sq + f.Pact * (f.Q / f.Pn + f.C))
+
+
+def loop_gain(f: Factors) -> Any:
+    """Loop gain broken at the plant input ``L = P (C + Q P_n^-1) / (1 - Q)``."""
+    return f.P * (f.C + f.Q / f.Pn) / f.Sq
+
+
+MAP_FUNCTIONS: dict[str, Callable[[Factors], Any]] = {
+    "H_ry": h_ry,
+    "H_dy": h_dy,
+    "H_ny": h_ny,
+    "H_ru": h_ru,
+    "H_qly": h_qly,
+    "L": loop_gain,
+}
+
+
+def _check_map(name: str) -> Callable[[Factors], Any]:
+    try:
+        return MAP_FUNCTIONS[name]
+    except KeyError:
+        raise ValueError(f"unknown map {name!r}; choose one of {', '.join(MAPS)}") from None
+
+
+def _load_pair(load: Load | None) -> tuple[float, float] | None:
+    return None if load is None else (load.I_l, load.d_l)
+
+
+def frequency_response(
+    spec: LoopSpec, name: str, design: Design, omega: np.ndarray, load: Load | None = None
+) -> np.ndarray:
+    """Complex frequency response of one map, shape ``(n_omega,)``.
+
+    Parameters
+    ----------
+    spec : LoopSpec
+        Loop structure.
+    name : str
+        One of :data:`MAPS`.
+    design : Design
+        Tunables.
+    omega : array_like
+        Frequencies [rad/s].
+    load : Load or None
+        Load scenario; ``None`` gives the nominal map (``P = P_n``).
+    """
+    return response_function(spec, name, design, load)(omega)
+
+
+def response_function(
+    spec: LoopSpec, name: str, design: Design, load: Load | None = None
+) -> Callable[[np.ndarray], np.ndarray]:
+    """``omega -> H(j omega)`` of one map for one design and load (see :func:`frequency_response`).
+
+    The polynomials are assembled once. Root finding and peak refinement call it at one
+    frequency at a time, hundreds of times per design; a one-element ``omega`` runs the same
+    formulas on Python complex numbers, which costs a fraction of one-element arrays.
+    """
+    fn = _check_map(name)
+    polys = factor_polynomials(spec, design.Kp, design.Kd, design.wc, _load_pair(load))
+
+    def response(omega: np.ndarray) -> np.ndarray:
+        w = np.asarray(omega, dtype=float)
+        if w.size == 1 and math.isfinite(float(w.flat[0])) and float(w.flat[0]) != 0.0:
+            s1 = 1j * float(w.flat[0])
+            delay1 = cmath.exp(-spec.delay * s1) if spec.delay > 0.0 else None
+            try:
+                f1 = evaluate_factors(polys, lambda num, den: polyval(num, s1) / polyval(den, s1), delay1)
+                return np.full(w.shape, complex(fn(f1)))
+            except ZeroDivisionError:  # a pole exactly there: numpy's inf/nan, as on any grid
+                pass
+        s = 1j * w
+
+        def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
+            return polyval(num, s) / polyval(den, s) + 0.0 * s
+
+        return np.asarray(fn(evaluate_factors(polys, ratio, _delay(spec, s))), dtype=complex)
+
+    return response
+
+
+def _delay(spec: LoopSpec, s: np.ndarray) -> np.ndarray | None:
+    return np.exp(-spec.delay * s) if spec.delay > 0.0 else None
+
+
+def batch_response(
+    spec: LoopSpec,
+    name: str,
+    Kp: np.ndarray,
+    Kd: np.ndarray,
+    wc: np.ndarray,
+    omega: np.ndarray,
+    load: Load | None = None,
+) -> np.ndarray:
+    """One map for many designs at once, shape ``(n_designs, n_omega)``.
+
+    ``Kp``, ``Kd`` and ``wc`` are 1-D arrays of equal length; the same written-once
+    formula is evaluated with numpy broadcasting (used by the gridded initial guess).
+    """
+    fn = _check_map(name)
+    s = 1j * np.asarray(omega, dtype=float)[None, :]
+    col = [np.asarray(v, dtype=float)[:, None] for v in (Kp, Kd, wc)]
+
+    def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
+        return polyval(num, s) / polyval(den, s) + 0.0 * s
+
+    f = build_factors(spec, ratio, col[0], col[1], col[2], _load_pair(load), _delay(spec, s))
+    return np.broadcast_to(np.asarray(fn(f), dtype=complex), (col[0].shape[0], s.shape[1]))
+
+
+def frequency_responses(
+    spec: LoopSpec, name: str, design: Design, omega: np.ndarray, loads: Sequence[Load]
+) -> np.ndarray:
+    """One map over several loads, shape ``(n_loads, n_omega)``."""
+    return np.stack([frequency_response(spec, name, design, omega, ld) for ld in loads])
+
+
+def casadi_map(spec: LoopSpec, name: str, nominal: bool = False) -> ca.Function:
+    """CasADi function ``(omega, Kp, Kd, wc, I_l, d_l) -> (re, im)`` of one map.
+
+    Built with SX; call it with numbers or symbols, or ``.map(N)`` it over a grid.
+    With ``nominal=True`` the load inputs are accepted but unused.
+    """
+    fn = _check_map(name)
+    w, Kp, Kd, wc, I_l, d_l = (ca.SX.sym(n) for n in ("omega", "Kp", "Kd", "wc", "I_l", "d_l"))
+    s = Cx(0.0 * w, w)
+
+    def ratio(num: Sequence[Any], den: Sequence[Any]) -> Cx:
+        return cx_polyval(num, s) / cx_polyval(den, s)
+
+    delay = Cx(ca.cos(w * spec.delay), -ca.sin(w * spec.delay)) if spec.delay > 0.0 else None
+    f = build_factors(spec, ratio, Kp, Kd, wc, None if nominal else (I_l, d_l), delay)
+    h = Cx.lift(fn(f))
+    return ca.Function(
+        name, [w, Kp, Kd, wc, I_l, d_l], [h.re, h.im],
+        ["omega", "Kp", "Kd", "wc", "I_l", "d_l"], ["re", "im"],
+    )
+
+
+def cx_polyval(p: Sequence[Any], s: Cx) -> Cx:
+    """Polynomial ``p`` (highest power first, numbers or CasADi expressions) at ``s`` by Horner's rule.
+
+    Examples
+    --------
+    >>> v = cx_polyval([1.0, 0.0, 1.0], Cx(0.0, 2.0))  # s^2 + 1 at s = 2j
+    >>> (v.re, v.im)
+    (-3.0, 0.0)
+    """
+    acc = Cx.lift(p[0])
+    for c in p[1:]:
+        acc = acc * s + c
+    return acc
+
+
+def dc_value(spec: LoopSpec, name: str, design: Design, load: Load | None = None) -> float:
+    """Exact value of a map at ``s = 0`` as a limit (0, finite or +-inf).
+
+    For a free load the plant, ``1 - Q`` and ``D`` all vanish at the origin;
+    the limit is taken on leading terms, never as 0/0.
+    """
+    fn = _check_map(name)
+    f = build_factors(spec, Leading.ratio, design.Kp, design.Kd, design.wc, _load_pair(load))
+    return float(Leading.lift(fn(f)).limit())
+
+
+def casadi_dc_value(spec: LoopSpec, name: str, nominal: bool = False, d_l: float = 0.0) -> ca.Function:
+    """CasADi function ``(Kp, Kd, wc, I_l) -> value at s = 0`` of one map (finite limits only).
+
+    ``d_l`` is structural (a free load and a viscous one have different leading
+    orders), so it is fixed when the function is built.
+    """
+    fn = _check_map(name)
+    Kp, Kd, wc, I_l = (ca.SX.sym(n) for n in ("Kp", "Kd", "wc", "I_l"))
+    f = build_factors(spec, Leading.ratio, Kp, Kd, wc, None if nominal else (I_l, d_l))
+    lead = Leading.lift(fn(f))
+    if lead.order < 0:
+        raise ValueError(f"{name} is unbounded at s = 0 for this loop")
+    value = lead.coef if lead.order == 0 else ca.SX(0.0)
+    return ca.Function(f"{name}_dc", [Kp, Kd, wc, I_l], [value], ["Kp", "Kd", "wc", "I_l"], ["dc"])
+
+
+def characteristic_polynomial(spec: LoopSpec, design: Design, load: Load | None) -> np.ndarray:
+    """Closed-loop characteristic polynomial, highest power first.
+
+    ``chi = D * den(Q) * den(P) * num(P_n)``; with ``P = N_p / D_p``,
+    ``P_n = N_n / D_n``, ``Q = N_q / D_q`` and ``C = c(s)``:
+
+        chi = (D_q - N_q) D_p N_n + N_p (N_q D_n + c D_q N_n)
+
+    It ignores ``spec.delay`` (a delay has no characteristic polynomial; see
+    :func:`seaopt.loop.metrics.stability`). Its roots are the poles of the minimal loop
+    (plant with the factor ``s``
+    cancelled, controller of order ``deg D_q + deg N_n``). A test holds
+    ``chi(jw)`` to ``D(jw) D_q D_p N_n`` from :func:`return_difference`.
+    """
+    nom, filt = spec.nominal, spec.filt
+    if load is None:
+        Np, Dp = list(nom.torque_num), list(nom.den)
+    else:
+        Np, Dp = loaded_plant(spec.actuator, load.I_l, load.d_l)
+    Nn, Dn = list(nom.torque_num), list(nom.den)
+    Nq, Dq, Sq = filt.num(design.wc), filt.den(design.wc), filt.complement_num(design.wc)
+    c = [design.Kd, design.Kp]
+    if not filt.active:  # PD only: no DOB states, chi = D_p + N_p c
+        arr = np.asarray(polyadd(Dp, polymul(Np, c)), dtype=float)
+        return arr[np.flatnonzero(arr)[0]:]
+    chi = polyadd(polymul(Sq, Dp, Nn), polymul(Np, polyadd(polymul(Nq, Dn), polymul(c, Dq, Nn))))
+    arr = np.asarray(chi, dtype=float)
+    nz = np.flatnonzero(arr)
+    return arr[nz[0]:]

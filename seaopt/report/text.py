@@ -1,0 +1,122 @@
+"""Plain-text tables for the terminal (the CLI's human output)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from ..check import CrossCheck
+from ..evaluate import REQUIREMENT_INFO, Evaluation
+from ..tuning.solve import TuneResult
+
+__all__ = ["format_table", "evaluation_text", "check_text", "comparison_text", "tune_text"]
+
+
+def _fmt(x: float, digits: int = 4) -> str:
+    if isinstance(x, bool):
+        return "yes" if x else "NO"
+    if isinstance(x, str):
+        return x
+    if math.isnan(x):
+        return "-"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    if x != 0.0 and (abs(x) >= 1e5 or abs(x) < 1e-3):
+        return f"{x:.{digits - 1}e}"
+    return f"{x:.{digits}g}"
+
+
+def format_table(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
+    """Right-aligned fixed-width table; floats get 4 significant digits."""
+    cells = [[str(h) for h in header]] + [
+        [_fmt(c) if isinstance(c, (float, int, bool)) else str(c) for c in row] for row in rows
+    ]
+    widths = [max(len(r[i]) for r in cells) for i in range(len(header))]
+    lines = ["  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)) for r in cells]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def evaluation_text(ev: Evaluation) -> str:
+    """Scenario table and requirement table of an :class:`Evaluation`."""
+    d = ev.design
+    head = (
+        f"problem {ev.problem}: design Kp = {d.Kp:.6g}, Kd = {d.Kd:.6g} s ({ev.kd_source}), "
+        f"wc = {d.wc:.6g} rad/s"
+    )
+    scen = format_table(
+        ["I_l kg m^2", "stable", "DC gain", "w_b rad/s", "w_0dB rad/s", "PM deg", "DM ms",
+         "GM dB", "effort dB", "objective"],
+        [
+            [m.I_l, m.stable, m.dc_gain, m.bandwidth, m.w0db, m.phase_margin_deg,
+             1e3 * m.delay_margin_s, m.gain_margin_db, m.effort_nominal_db, m.objective]
+            for m in ev.scenarios
+        ],
+    )
+    reqs = format_table(
+        ["requirement", "limit", "worst value", "slack", "unit", "holds"],
+        [
+            [_label(r.name), f"{'>=' if r.sense == 'min' else '<='} {_fmt(r.limit)}", r.value, r.slack,
+             r.unit, r.holds]
+            for r in ev.requirements
+        ],
+    )
+    verdict = "all requirements hold" if ev.feasible else "VIOLATED: " + ", ".join(ev.violated)
+    origin = (
+        "stable: poles of the minimal loop; 'stable' allows the one marginal mode at s = 0 of a free "
+        "load (DOB integrator cancelling the load's zero)."
+    )
+    obj = f"objective (report eq. 14) at I_l = {ev.design_point.I_l:g}: {ev.objective:.6g} s/rad"
+    parts = [head, scen, reqs, f"{obj}\n{verdict}"]
+    if ev.check is not None:
+        parts.append(check_text(ev.check))
+    return "\n\n".join(parts + [origin])
+
+
+def check_text(c: CrossCheck) -> str:
+    """One line (plus one per disagreement) on the python-control cross-check."""
+    if c.agrees:
+        return (f"python-control cross-check: all {len(c.comparisons)} metrics agree "
+                f"(worst discrepancy {c.max_discrepancy:.2g} of its tolerance)")
+    lines = [f"python-control cross-check: {len(c.disagreements)} DISAGREEMENT(S)"]
+    lines += [f"  {d.metric} at I_l = {d.I_l:g}: seaopt {d.seaopt:.8g}, python-control {d.control:.8g} "
+              f"(tolerance {d.tolerance:.2g})" for d in c.disagreements]
+    return "\n".join(lines)
+
+
+def comparison_text(rows: Sequence[tuple[str, Evaluation]]) -> str:
+    """Designs side by side: gains, exact metrics (worst over the scenarios) and objective."""
+    header = ["design", "K_p", "K_d s", "w_c rad/s", "w_b rad/s", "w_0dB rad/s", "PM deg", "DM ms",
+              "GM dB", "effort dB", "objective", "feasible"]
+    body = []
+    for label, ev in rows:
+        sc = ev.scenarios
+        body.append([
+            label, ev.design.Kp, ev.design.Kd, ev.design.wc,
+            min(m.bandwidth for m in sc), ev.design_point.w0db,
+            min(m.phase_margin_deg for m in sc), 1e3 * min(m.delay_margin_s for m in sc),
+            min((m.gain_margin_db for m in sc), key=abs), max(m.effort_nominal_db for m in sc),
+            ev.objective, ev.feasible,
+        ])
+    return format_table(header, body)
+
+
+def tune_text(result: TuneResult, comparison: Sequence[tuple[str, Evaluation]]) -> str:
+    """Human summary of a :class:`~seaopt.tuning.solve.TuneResult` with a comparison table."""
+    s, g = result.solver, result.initial_guess
+    lines = [
+        f"problem {result.problem}: {result.status.upper()} - {result.message}",
+        f"solver {s.name}: {s.return_status} after {s.iterations} iterations; "
+        f"build {s.build_s:.3f} s, solve {s.solve_s:.3f} s ({s.solves} solve(s), {s.refinements} "
+        "refinement(s) after the exact check)",
+        f"initial guess (10 x 10 grid, {'feasible' if result.guess_feasible else 'NO feasible point'}): "
+        f"Kp = {g.Kp:.4g}, Kd = {g.Kd:.4g} s, wc = {g.wc:.4g} rad/s, objective {g.objective:.4g}",
+        "sampled vs exact: " + ", ".join(f"{k} {a:.6g} / {b:.6g}" for k, (a, b) in result.sampled.items())
+        + f" (max relative error {result.max_sampling_error:.1e})",
+    ]
+    parts = ["\n".join(lines), comparison_text(comparison), evaluation_text(result.evaluation)]
+    return "\n\n".join(parts)
+
+
+def _label(name: str) -> str:
+    return "closed-loop stability" if name == "stable" else REQUIREMENT_INFO[name][3]

@@ -1,0 +1,234 @@
+"""Gridded initial guess: the report's Algorithm 1, vectorised.
+
+The objective and every requirement are evaluated on an ``N1 x N2`` grid of
+``(K_p, w_c)`` (bounds included; ``w_c = 0`` is replaced by ``1e-3`` times its
+upper bound, since ``Q = 0`` is no DOB at all). All designs of the grid are
+evaluated in one numpy call per map and load (:func:`seaopt.loop.responses.batch_response`);
+crossings are interpolated between samples of a log grid, which is accurate
+enough to *rank* designs, and stability comes from the exact poles. Infeasible
+points are discarded and the best feasible one is the start; if none is
+feasible, the least-violating point is returned and flagged.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..loop.controller import Design
+from ..loop.metrics import stability
+from ..loop.responses import batch_response, dc_value
+from ..problem import TuningProblem
+
+__all__ = ["GridPoint", "GridGuess", "Landscape", "landscape", "grid_bounds", "grid_guess"]
+
+OMEGA = np.geomspace(1e-1, 1e6, 701)
+
+
+@dataclass(frozen=True)
+class GridPoint:
+    """One grid design with its sampled objective and requirement violation."""
+
+    Kp: float
+    Kd: float
+    wc: float
+    objective: float
+    violation: float
+    feasible: bool
+
+
+@dataclass(frozen=True)
+class GridGuess:
+    """Result of the gridded search.
+
+    Attributes
+    ----------
+    points : tuple of GridPoint
+        Every grid point, in row-major ``(K_p, w_c)`` order.
+    starts : tuple of GridPoint
+        The ``k`` best feasible points (or the least-violating one), best first.
+    feasible : bool
+        At least one grid point met every sampled requirement.
+    shape : tuple of int
+        ``(N1, N2)``.
+    """
+
+    points: tuple[GridPoint, ...]
+    starts: tuple[GridPoint, ...]
+    feasible: bool
+    shape: tuple[int, int]
+
+    @property
+    def best(self) -> GridPoint:
+        """The start point."""
+        return self.starts[0]
+
+
+def _first_crossing(mag: np.ndarray, level: np.ndarray) -> np.ndarray:
+    """First ``omega`` where each row of ``mag`` crosses its ``level`` (log interpolation)."""
+    g = np.log(mag) - np.log(level)[:, None]
+    out = np.full(mag.shape[0], np.nan)
+    lw = np.log(OMEGA)
+    for r in range(mag.shape[0]):
+        idx = np.flatnonzero(np.sign(g[r, :-1]) != np.sign(g[r, 1:]))
+        if idx.size:
+            i = idx[0]
+            out[r] = math.exp(lw[i] - g[r, i] * (lw[i + 1] - lw[i]) / (g[r, i + 1] - g[r, i]))
+    return out
+
+
+def _margins(L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sampled PM [deg] and DM [s] over all crossovers of each row of ``L``."""
+    lm = np.log(np.abs(L))
+    pm = np.full(L.shape[0], np.inf)
+    dm = np.full(L.shape[0], np.inf)
+    for r in range(L.shape[0]):
+        for i in np.flatnonzero(np.sign(lm[r, :-1]) != np.sign(lm[r, 1:])):
+            t = lm[r, i] / (lm[r, i] - lm[r, i + 1])
+            w = OMEGA[i] * (OMEGA[i + 1] / OMEGA[i]) ** t
+            theta = np.angle(L[r, i]) + t * np.angle(L[r, i + 1] / L[r, i])
+            theta = (theta + math.pi) % (2 * math.pi) - math.pi
+            pm[r] = min(pm[r], 180.0 - abs(math.degrees(theta)))
+            dm[r] = min(dm[r], ((theta + math.pi) % (2 * math.pi)) / w)
+    return pm, dm
+
+
+@dataclass(frozen=True)
+class Landscape:
+    """Sampled objective and requirement slacks on a ``(K_p, w_c)`` grid.
+
+    Attributes
+    ----------
+    Kp, wc, Kd : numpy.ndarray
+        The grid, shape ``(N1, N2)`` each (``Kd`` from the damping rule given).
+    objective : numpy.ndarray
+        Report eq. 14 at the design load (``inf`` where a crossing is missing).
+    slack : dict of str to numpy.ndarray
+        Per requirement (and ``"stable"``), the worst slack over the scenarios,
+        relative to the level: >= 0 where it holds.
+    """
+
+    Kp: np.ndarray
+    wc: np.ndarray
+    Kd: np.ndarray
+    objective: np.ndarray
+    slack: dict[str, np.ndarray]
+
+    @property
+    def violation(self) -> np.ndarray:
+        """Sum of the relative violations (0 where every requirement holds)."""
+        total = np.zeros(self.Kp.shape)
+        for v in self.slack.values():
+            total += np.where(np.isnan(v), 1.0, np.maximum(0.0, -v))
+        return total
+
+
+def landscape(
+    problem: TuningProblem, kd_of: Callable[[np.ndarray], np.ndarray], kp: np.ndarray, wc: np.ndarray
+) -> Landscape:
+    """Evaluate objective and every requirement on the grid ``kp x wc`` (vectorised).
+
+    Parameters
+    ----------
+    problem : TuningProblem
+        Problem (loads, requirements, objective).
+    kd_of : callable
+        ``K_d`` for an array of ``K_p`` (the damping rule or its fit).
+    kp, wc : numpy.ndarray
+        1-D grids of ``K_p`` [-] and ``w_c`` [rad/s] (``w_c > 0``).
+    """
+    spec, req = problem.spec(), problem.requirements
+    KP, WC = np.meshgrid(np.asarray(kp, float), np.asarray(wc, float), indexing="ij")
+    Kp, wcs = KP.ravel(), WC.ravel()
+    # a fit can dip below 0 between its samples; K_d >= 0 is physical
+    Kd = np.clip(np.asarray(kd_of(Kp), dtype=float).ravel(), 0.0, None)
+    designs = [Design(Kp=float(a), Kd=float(c), wc=float(w)) for a, c, w in zip(Kp, Kd, wcs, strict=True)]
+    active = req.active()
+    slack: dict[str, np.ndarray] = {}
+
+    def worst(name: str, value: np.ndarray, sense: str) -> None:
+        limit = active[name]
+        rel = ((value - limit) if sense == "min" else (limit - value)) / max(abs(limit), 1e-12)
+        rel = np.where(np.isnan(rel), -np.inf, rel)
+        slack[name] = np.minimum(slack.get(name, np.inf), rel)
+
+    if "effort_max_db" in active and req.effort_map == "nominal":
+        h = np.abs(batch_response(spec, "H_ru", Kp, Kd, wcs, OMEGA, None))
+        worst("effort_max_db", 20 * np.log10(np.maximum(h.max(axis=1), spec.lam + Kp)), "max")
+    stable = np.ones(Kp.size, dtype=bool)
+    for load in problem.loads:
+        pm, dm = _margins(batch_response(spec, "L", Kp, Kd, wcs, OMEGA, load))
+        if "phase_margin_deg" in active:
+            worst("phase_margin_deg", pm, "min")
+        if "delay_margin_s" in active:
+            worst("delay_margin_s", dm, "min")
+        if "bandwidth_min" in active:
+            dc = np.array([dc_value(spec, "H_ry", d, load) for d in designs])
+            h_ry = np.abs(batch_response(spec, "H_ry", Kp, Kd, wcs, OMEGA, load))
+            worst("bandwidth_min", _first_crossing(h_ry, dc / math.sqrt(2)), "min")
+        for key, name in PEAKS:
+            if key in active and (name != "H_ru" or req.effort_map == "loaded"):
+                h = np.abs(batch_response(spec, name, Kp, Kd, wcs, OMEGA, load)).max(axis=1)
+                worst(key, 20 * np.log10(h), "max")
+        stable &= np.array([stability(spec, d, load).stable for d in designs])
+    slack["stable"] = np.where(stable, 0.0, -1.0)
+    dload = problem.objective.design_load
+    dc = np.array([dc_value(spec, "H_ry", d, dload) for d in designs])
+    wb = _first_crossing(np.abs(batch_response(spec, "H_ry", Kp, Kd, wcs, OMEGA, dload)), dc / math.sqrt(2))
+    w0 = _first_crossing(np.abs(batch_response(spec, "H_qly", Kp, Kd, wcs, OMEGA, dload)), np.ones(Kp.size))
+    w = problem.objective.weight
+    obj = w / wb + (1 - w) / w0
+    shape = KP.shape
+    return Landscape(
+        Kp=KP, wc=WC, Kd=Kd.reshape(shape),
+        objective=np.where(np.isnan(obj), np.inf, obj).reshape(shape),
+        slack={k: v.reshape(shape) for k, v in slack.items()},
+    )
+
+
+PEAKS = (("peak_ry_max_db", "H_ry"), ("peak_dy_max_db", "H_dy"), ("peak_ny_max_db", "H_ny"),
+         ("effort_max_db", "H_ru"))
+
+
+def grid_bounds(problem: TuningProblem, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """The guess grid: ``N1`` values of ``K_p`` and ``N2`` of ``w_c``, bounds included."""
+    b = problem.bounds
+    return (np.linspace(b.Kp[0], b.Kp[1], shape[0]),
+            np.linspace(max(b.wc[0], 1e-3 * b.wc[1]), b.wc[1], shape[1]))
+
+
+def grid_guess(
+    problem: TuningProblem,
+    kd_of: Callable[[np.ndarray], np.ndarray],
+    shape: tuple[int, int] = (10, 10),
+    k: int = 1,
+) -> GridGuess:
+    """Evaluate the report's Algorithm 1 on ``problem``.
+
+    Parameters
+    ----------
+    problem : TuningProblem
+        Problem (bounds, loads, requirements, objective).
+    kd_of : callable
+        ``K_d`` for an array of ``K_p`` (the damping rule or its fit).
+    shape : (int, int)
+        ``(N1, N2)`` grid points in ``K_p`` and ``w_c``.
+    k : int
+        Number of starts to return (multi-start).
+    """
+    land = landscape(problem, kd_of, *grid_bounds(problem, shape))
+    viol = land.violation.ravel()
+    obj = land.objective.ravel()
+    points = tuple(
+        GridPoint(float(a), float(c), float(e), float(o), float(v), bool(v == 0.0 and np.isfinite(o)))
+        for a, c, e, o, v in zip(land.Kp.ravel(), land.Kd.ravel(), land.wc.ravel(), obj, viol, strict=True)
+    )
+    feasible = [p for p in points if p.feasible]
+    if feasible:
+        starts = tuple(sorted(feasible, key=lambda p: p.objective)[:k])
+    else:
+        starts = tuple(sorted(points, key=lambda p: (p.violation, p.objective))[:k])
+    return GridGuess(points=points, starts=starts, feasible=bool(feasible), shape=shape)
