@@ -63,7 +63,7 @@ from ..loop.controller import BUTTERWORTH2, QFilter
 from ..loop.cx import Cx
 from ..loop.metrics import MetricGrid
 from ..loop.poly import Coeffs, polymul, polyval
-from ..tuning.solve import IPOPT_STATUS
+from ..tuning.status import IPOPT_STATUS
 
 __all__ = [
     "Reading",

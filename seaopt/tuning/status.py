@@ -1,0 +1,53 @@
+"""The status vocabulary of a tuning result, and IPOPT's return codes mapped onto solver outcomes.
+
+The solver's own verdict and seaopt's are kept apart: IPOPT's ``return_status`` is
+kept verbatim and normalised through :data:`IPOPT_STATUS` into an *outcome*; the
+*status* of a result is seaopt's verdict after the exact check and the cross-check.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+__all__ = ["Status", "OPTIMAL", "INFEASIBLE", "SOLVER_FAILURE", "CHECK_FAILED", "STATUSES",
+           "IPOPT_STATUS", "EFFORT_INFEASIBLE", "outcome"]
+
+Status = Literal["optimal", "infeasible", "solver_failure", "check_failed"]
+
+#: IPOPT converged, every goal holds exactly in every scenario, python-control agrees
+OPTIMAL: Status = "optimal"
+#: no design meets the hard goals (with the evidence in the message)
+INFEASIBLE: Status = "infeasible"
+#: the NLP solver stopped without converging
+SOLVER_FAILURE: Status = "solver_failure"
+#: the solver converged but the exact check or the cross-check rejects the design
+CHECK_FAILED: Status = "check_failed"
+STATUSES: tuple[Status, ...] = (OPTIMAL, INFEASIBLE, SOLVER_FAILURE, CHECK_FAILED)
+
+#: return status of a solve that an exact bound shows infeasible before IPOPT runs
+EFFORT_INFEASIBLE = "Effort_Bound_Infeasible"
+
+#: IPOPT return_status -> normalised solver outcome (cvxpy's IPOPT.STATUS_MAP in spirit)
+IPOPT_STATUS: dict[str, str] = {
+    "Solve_Succeeded": "solved",
+    "Solved_To_Acceptable_Level": "inaccurate",  # never plain success
+    "Infeasible_Problem_Detected": "infeasible",
+    EFFORT_INFEASIBLE: "infeasible",  # seaopt's exact effort bound, before IPOPT runs
+    "Search_Direction_Becomes_Too_Small": "failure",
+    "Diverging_Iterates": "failure",
+    "User_Requested_Stop": "failure",
+    "Feasible_Point_Found": "inaccurate",
+    "Maximum_Iterations_Exceeded": "failure",
+    "Restoration_Failed": "failure",
+    "Error_In_Step_Computation": "failure",
+    "Maximum_CpuTime_Exceeded": "failure",
+    "Not_Enough_Degrees_Of_Freedom": "failure",
+    "Invalid_Problem_Definition": "failure",
+    "Invalid_Option": "failure",
+    "Invalid_Number_Detected": "failure",
+}
+
+
+def outcome(return_status: str) -> str:
+    """Normalised outcome of a solver's ``return_status``: solved, inaccurate, infeasible or failure."""
+    return IPOPT_STATUS.get(return_status, "failure")
