@@ -50,7 +50,8 @@ from seaopt.loop.model import log_spaced_loads
 from seaopt.problem import Grid, TuningProblem, load_problem
 from seaopt.tuning.guess import GridPoint, grid_guess
 from seaopt.tuning.nlp import TuningNLP
-from seaopt.tuning.solve import IPOPT_STATUS, Tuner, backed_off
+from seaopt.tuning.solve import Tuner, backed_off
+from seaopt.tuning.status import IPOPT_STATUS
 
 HERE = Path(__file__).resolve().parent
 PROBLEMS = HERE.parent / "problems"

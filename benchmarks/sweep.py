@@ -55,12 +55,13 @@ import numpy as np
 from _common import jsonable, machine, md_table  # benchmarks/_common.py, beside this script
 
 from seaopt import evaluate
+from seaopt.goals.sampling import Samples
 from seaopt.problem import Grid, TuningProblem, load_problem
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
 from seaopt.tuning.guess import grid_guess
 from seaopt.tuning.nlp import TuningNLP
-from seaopt.tuning.samples import Samples
-from seaopt.tuning.solve import IPOPT_STATUS, CheckedSolve, Tuner
+from seaopt.tuning.solve import CheckedSolve, Tuner
+from seaopt.tuning.status import IPOPT_STATUS
 
 HERE = Path(__file__).resolve().parent
 PROBLEMS = HERE.parent / "problems"
@@ -73,7 +74,7 @@ def variant(base: TuningProblem, weight: float, effort_db: float) -> TuningProbl
     """``base`` with objective weight ``weight`` and nominal effort bound ``effort_db``."""
     return dataclasses.replace(
         base, objective=dataclasses.replace(base.objective, weight=weight),
-        requirements=dataclasses.replace(base.requirements, effort_max_db=effort_db))
+        requirements=base.requirements.replace(effort_max_db=effort_db))
 
 
 def weight_values(n: int, spacing: str) -> list[float]:

@@ -27,7 +27,10 @@ def _parser() -> argparse.ArgumentParser:
     ev = sub.add_parser("evaluate", help="exact metrics and requirement checks of one design")
     ev.add_argument("problem", help="problem file (TOML), e.g. problems/paper.toml")
     ev.add_argument("--kp", type=float, required=True, help="proportional gain K_p [-]")
-    ev.add_argument("--kd", type=float, default=None, help="derivative gain K_d [s] (default: damping rule)")
+    ev.add_argument("--kd", type=float, default=None,
+                    help="derivative gain K_d [s] (default: the damping rule, as --kd-rule says)")
+    ev.add_argument("--kd-rule", choices=("fit", "exact"), default="fit",
+                    help="K_d from the damping rule's polynomial fit (the one tune uses; default) or exact")
     ev.add_argument("--wc", type=float, required=True, help="DOB filter cut-off w_c [rad/s]")
     ev.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     ev.add_argument("--no-check", action="store_true", help="skip the python-control cross-check")
@@ -132,7 +135,7 @@ def check_writable(directory: str) -> None:
 
 def _evaluate(args: argparse.Namespace) -> int:
     problem = load_problem(args.problem)
-    ev = evaluate(problem, Kp=args.kp, Kd=args.kd, wc=args.wc, check=not args.no_check)
+    ev = evaluate(problem, Kp=args.kp, Kd=args.kd, wc=args.wc, kd_rule=args.kd_rule, check=not args.no_check)
     if args.json:
         print(json.dumps(ev.to_dict(), indent=2, allow_nan=False))
     else:

@@ -11,18 +11,24 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from .check import CrossCheck, cross_check
+from .errors import ValidationError
+from .goals.base import Goal, Sense
+from .goals.context import Scenario
+from .goals.requirements import Requirements
 from .loop.controller import Design
-from .loop.damping import kd_for_damping
+from .loop.damping import fit_damping_rule, kd_for_damping
 from .loop.metrics import MetricGrid, ScenarioMetrics, scenario_metrics
 from .problem import TuningProblem
-from .requirements import Requirements
 
 __all__ = [
     "RequirementCheck",
     "Evaluation",
     "evaluate",
     "check_requirements",
-    "REQUIREMENT_INFO",
+    "check_goal",
+    "stability_check",
+    "damping_fit",
+    "kd_of_rule",
     "scenario_dict",
     "json_ready",
     "requirement_dict",
@@ -30,29 +36,14 @@ __all__ = [
     "json_number",
 ]
 
-Sense = Literal["min", "max"]
-
-#: name -> (metric field of ScenarioMetrics, sense, unit, label)
-REQUIREMENT_INFO: dict[str, tuple[str, Sense, str, str]] = {
-    "phase_margin_deg": ("phase_margin_deg", "min", "deg", "phase margin"),
-    "delay_margin_s": ("delay_margin_s", "min", "s", "delay margin"),
-    "bandwidth_min": ("bandwidth", "min", "rad/s", "bandwidth of H_ry"),
-    "effort_max_db": ("effort_nominal_db", "max", "dB", "effort ||H_ru||_inf"),
-    "gain_margin_db": ("gain_margin_db", "min", "dB", "gain margin |GM|"),
-    "peak_ry_max_db": ("peak_ry_db", "max", "dB", "peak of |H_ry|"),
-    "peak_dy_max_db": ("peak_dy_db", "max", "dB", "peak of |H_dy|"),
-    "peak_ny_max_db": ("peak_ny_db", "max", "dB", "peak of |H_ny|"),
-}
-
-
 @dataclass(frozen=True)
 class RequirementCheck:
-    """One requirement checked with the exact metrics over every scenario.
+    """One goal checked with the exact metrics over every scenario.
 
     Attributes
     ----------
     name : str
-        Requirement key (as in the problem file), or ``"stable"``.
+        Goal key (as in the problem file), or ``"stable"``.
     sense : {"min", "max"}
         ``value >= limit`` or ``value <= limit``.
     limit : float
@@ -62,11 +53,13 @@ class RequirementCheck:
     slack : float
         ``value - limit`` (min) or ``limit - value`` (max): >= 0 when it holds.
     holds : bool
-        The requirement holds in every scenario (nan counts as violated).
+        The goal holds in every scenario (nan counts as violated).
     per_scenario : tuple of float
         The value in each scenario, in the problem's load order.
     unit : str
         Unit of ``limit`` and ``value``.
+    label : str
+        Human label for tables.
     """
 
     name: str
@@ -77,33 +70,39 @@ class RequirementCheck:
     holds: bool
     per_scenario: tuple[float, ...]
     unit: str
+    label: str = ""
+
+    @property
+    def normalised(self) -> float:
+        """``value / limit`` for a max goal, ``limit / value`` for a min goal: <= 1 means met."""
+        if self.sense == "max":
+            return self.value / self.limit if self.limit != 0.0 else math.inf * (self.value > 0.0)
+        return self.limit / self.value if self.value != 0.0 else math.inf * (self.limit > 0.0)
 
 
-def _metric(m: ScenarioMetrics, name: str, req: Requirements) -> float:
-    field_name = REQUIREMENT_INFO[name][0]
-    if name == "effort_max_db" and req.effort_map == "loaded":
-        field_name = "effort_loaded_db"
-    value = float(getattr(m, field_name))
-    return abs(value) if name == "gain_margin_db" else value
+def check_goal(goal: Goal, scenarios: tuple[Scenario, ...]) -> RequirementCheck:
+    """``goal`` checked exactly over ``scenarios``."""
+    values = tuple(float(goal.exact(s)) for s in scenarios)
+    worst = goal.worst(values)
+    slack = goal.slack(worst)
+    holds = not math.isnan(slack) and slack >= 0.0
+    return RequirementCheck(goal.key, goal.sense, goal.level, worst, slack, holds, values, goal.unit,
+    goal.label)
+
+
+def stability_check(scenarios: tuple[ScenarioMetrics, ...]) -> RequirementCheck:
+    """Closed-loop stability of every scenario as a check (1 stable, 0 not)."""
+    stable = tuple(1.0 if m.stable else 0.0 for m in scenarios)
+    return RequirementCheck("stable", "min", 1.0, min(stable), min(stable) - 1.0, all(stable), stable, "-",
+                            "closed-loop stability")
 
 
 def check_requirements(
-    req: Requirements, scenarios: tuple[ScenarioMetrics, ...]
+    req: Requirements, scenarios: tuple[Scenario, ...]
 ) -> tuple[RequirementCheck, ...]:
-    """Check every active requirement, plus closed-loop stability, over ``scenarios``."""
-    stable = tuple(1.0 if m.stable else 0.0 for m in scenarios)
-    out = [RequirementCheck("stable", "min", 1.0, min(stable), min(stable) - 1.0, all(stable), stable, "-")]
-    for name, limit in req.active().items():
-        _, sense, unit, _ = REQUIREMENT_INFO[name]
-        values = tuple(_metric(m, name, req) for m in scenarios)
-        if any(math.isnan(v) for v in values):
-            worst = math.nan
-        else:
-            worst = min(values) if sense == "min" else max(values)
-        slack = worst - limit if sense == "min" else limit - worst
-        holds = not math.isnan(slack) and slack >= 0.0
-        out.append(RequirementCheck(name, sense, limit, worst, slack, holds, values, unit))
-    return tuple(out)
+    """Check every goal of ``req``, plus closed-loop stability, over ``scenarios``."""
+    return (stability_check(tuple(s.metrics for s in scenarios)),
+            *(check_goal(g, scenarios) for g in req))
 
 
 @dataclass(frozen=True)
@@ -213,6 +212,8 @@ def requirement_dict(r: RequirementCheck) -> dict[str, Any]:
         "slack": json_number(r.slack),
         "holds": r.holds,
         "unit": r.unit,
+        "label": r.label,
+        "normalised": json_number(r.normalised),
         "per_scenario": [json_number(v) for v in r.per_scenario],
     }
 
@@ -235,31 +236,63 @@ def json_ready(obj: Any) -> Any:
     return json_number(obj) if isinstance(obj, float) else obj
 
 
+KdRule = Literal["fit", "exact"]
+
+
+def damping_fit(problem: TuningProblem) -> Any:
+    """The damping rule's polynomial fit for ``problem`` over ``[0, max(20, K_p upper bound)]``.
+
+    The same fit :class:`seaopt.tuning.solve.Tuner` uses in mode ``"rule"``.
+    """
+    hi = max(20.0,
+    problem.bounds.Kp[1])
+    return fit_damping_rule(problem.spec().nominal, 0.0, hi, problem.damping_fit_degree,
+    problem.damping_ratio)
+
+
+def kd_of_rule(problem: TuningProblem, Kp: float, rule: KdRule = "fit", fit: Any = None) -> float:
+    """``K_d`` [s] at ``Kp`` from the damping rule: its polynomial fit (as ``tune`` uses it) or exact."""
+    if rule == "exact":
+        return kd_for_damping(problem.spec().nominal, Kp, problem.damping_ratio)
+    fit = fit or damping_fit(problem)
+    if not fit.lo <= Kp <= fit.hi:  # a polynomial is no rule outside the range it was fitted on
+        raise ValidationError(f"`design.Kp` = {Kp!r} is outside the damping-rule fit's range "
+                              f"[{fit.lo:g}, {fit.hi:g}]; give K_d or use the exact rule")
+    return max(float(fit(Kp)), 0.0)
+
+
 def evaluate(
     problem: TuningProblem,
+    design: Design | None = None,
     *,
-    Kp: float,
-    wc: float,
+    Kp: float | None = None,
+    wc: float | None = None,
     Kd: float | None = None,
+    kd_rule: KdRule = "fit",
     grid: MetricGrid | None = None,
     check: bool = True,
 ) -> Evaluation:
-    """Exact metrics and requirement checks of one design on ``problem``.
+    """Exact metrics and goal checks of one design on ``problem``.
 
     Parameters
     ----------
     problem : TuningProblem
         The problem (plant, loads, requirements, objective weight).
-    Kp : float
+    design : Design, optional
+        The design (e.g. ``tune(...).design``); or give ``Kp``, ``wc`` (and ``Kd``).
+    Kp : float, optional
         Proportional gain [-].
-    wc : float
+    wc : float, optional
         DOB filter cut-off [rad/s].
     Kd : float, optional
         Derivative gain [s]; by default from the damping rule at ``Kp``.
+    kd_rule : {"fit", "exact"}
+        Which damping rule gives a missing ``Kd``: the polynomial fit ``tune`` uses in
+        mode ``"rule"`` (default, so a tuned optimum evaluates as it was tuned) or the exact rule.
     grid : MetricGrid, optional
         Bracketing grid of the exact metrics.
     check : bool
-        Also recompute every metric through python-control (:func:`seaopt.check.cross_check`).
+        Also recompute every goal's metric through python-control (:func:`seaopt.check.cross_check`).
 
     Examples
     --------
@@ -267,30 +300,41 @@ def evaluate(
     >>> from seaopt.loop.model import TABLE1
     >>> import dataclasses
     >>> p = problem_from_dict({"plant": dataclasses.asdict(TABLE1), "loads": {"I_l": [0.04]}})
-    >>> ev = evaluate(p, Kp=3.0, Kd=0.019, wc=105.4)
+    >>> ev = evaluate(p, Design(Kp=3.0, Kd=0.019, wc=105.4))
     >>> round(ev.scenarios[0].phase_margin_deg, 1), ev.violated, ev.check.agrees
     (84.1, ('bandwidth_min',), True)
     """
-    spec = problem.spec()
+    if not isinstance(problem,
+    TuningProblem):
+        raise TypeError("`problem` must be a TuningProblem (see seaopt.load_problem), "
+                        f"got {type(problem).__name__}")
     source = "given"
-    Design(Kp=Kp, Kd=0.0 if Kd is None else Kd, wc=wc)  # validate the user's numbers first
-    if Kd is None:
-        Kd = kd_for_damping(spec.nominal, Kp, problem.damping_ratio)
-        source = "damping rule"
-    design = Design(Kp=Kp, Kd=Kd, wc=wc)
+    if design is None:
+        if Kp is None or wc is None:
+            raise TypeError("evaluate() needs a Design or both Kp and wc")
+        Design(Kp=Kp, Kd=0.0 if Kd is None else Kd, wc=wc)  # validate the user's numbers first
+        if Kd is None:
+            Kd = kd_of_rule(problem, Kp, kd_rule)
+            source = "damping-rule fit" if kd_rule == "fit" else "damping rule"
+        design = Design(Kp=Kp, Kd=Kd, wc=wc)
+    elif not isinstance(design, Design):
+        raise TypeError(f"`design` must be a Design, got {type(design).__name__}")
+    spec = problem.spec()
     weight = problem.objective.weight
-    scenarios = tuple(scenario_metrics(spec, design, ld, weight, grid) for ld in problem.loads)
+    metrics = tuple(scenario_metrics(spec, design, ld, weight, grid) for ld in problem.loads)
     design_load = problem.objective.design_load
-    point = next((m for m, ld in zip(scenarios, problem.loads, strict=True) if ld == design_load), None)
+    point = next((m for m, ld in zip(metrics, problem.loads, strict=True) if ld == design_load), None)
     if point is None:
         point = scenario_metrics(spec, design, design_load, weight, grid)
+    scenarios = tuple(Scenario(spec, design, ld, m) for ld, m in zip(problem.loads, metrics, strict=True))
     return Evaluation(
         problem=problem.name,
         design=design,
         kd_source=source,
-        scenarios=scenarios,
+        scenarios=metrics,
         design_point=point,
         objective=point.objective,
         requirements=check_requirements(problem.requirements, scenarios),
-        check=cross_check(spec, design, problem.loads, scenarios) if check else None,
+        check=(cross_check(spec, design, problem.loads, metrics, problem.requirements.goals)
+               if check else None),
     )

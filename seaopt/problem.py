@@ -16,8 +16,8 @@ tables (every key optional unless marked; unknown tables or keys are errors):
     (0.875), ``damping_fit_degree`` (8), ``loop_delay_s`` (loop delay ``T`` [s], 0: the
     plant sees the command delayed, ``P e^{-sT}``; margins then apply on top of it).
 ``[requirements]``
-    :class:`~seaopt.requirements.Requirements` fields; a requirement set to
-    ``false`` is switched off.
+    one key per goal of :data:`seaopt.goals.REGISTRY` (a key left out takes its
+    default level, ``false`` switches it off) and ``effort_map``.
 ``[bounds]``
     ``Kp = [lo, hi]``, ``Kd = [lo, hi]`` [s], ``wc = [lo, hi]`` [rad/s].
 ``[objective]``
@@ -30,11 +30,12 @@ tables (every key optional unless marked; unknown tables or keys are errors):
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from .errors import ProblemFileError, ValidationError
+from .goals.requirements import Requirements
 from .loop.controller import QFilter, check_proper
 from .loop.model import (
     Load,
@@ -45,7 +46,6 @@ from .loop.model import (
     lumped_actuator,
 )
 from .loop.responses import LoopSpec
-from .requirements import Requirements
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -139,6 +139,8 @@ class TuningProblem:
             )
         check_proper(self.filt, lumped_actuator(self.plant))
         check_nonnegative("controller", "loop_delay_s", self.loop_delay_s, "s")
+        for goal in self.requirements:
+            goal.validate(self.loads)
 
     def spec(self) -> LoopSpec:
         """Loop structure: lumped plant controlled with the lumped model inside the DOB."""
@@ -196,17 +198,7 @@ def _loads(t: dict[str, Any]) -> tuple[Load, ...]:
 
 
 def _requirements(t: dict[str, Any]) -> Requirements:
-    names = {f.name for f in fields(Requirements)}
-    _take(t, "requirements", names)
-    kwargs: dict[str, Any] = {}
-    for key, value in t.items():
-        if key == "effort_map":
-            kwargs[key] = value
-        elif value is False:
-            kwargs[key] = None
-        else:
-            kwargs[key] = _number("requirements", key, value)
-    return Requirements(**kwargs)
+    return Requirements.from_table(t)
 
 
 def problem_from_dict(data: dict[str, Any], default_name: str = "problem") -> TuningProblem:

@@ -9,36 +9,44 @@ import numpy as np
 import pytest
 from conftest import SPECS
 
-from seaopt.check import DENSE, TOLERANCES, _first_dense_crossing, cross_check
+from seaopt.check import TOLERANCES, cross_check
+from seaopt.goals import REGISTRY, Requirements
+from seaopt.goals.control import DENSE, first_dense_crossing
 from seaopt.loop.metrics import scenario_metrics
 from seaopt.loop.model import Load
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
 
 LOADS = (Load(I_l=0.04), Load(I_l=10.0), Load(I_l=0.5, d_l=3.0))
+#: every goal once (the loaded effort needs load friction, which LOADS[0] lacks: checked in test_goals)
+GOALS = Requirements(gain_margin_db=1.0, dc_gain_min=0.5, peak_ry_max_db=3.0, peak_dy_max_db=0.0,
+                     peak_ny_max_db=3.0).goals
 
 
 @pytest.mark.parametrize("design", [PREVIOUS_DESIGN, REPORT_DESIGN], ids=["previous", "report"])
 def test_routes_agree(spec, design):
     metrics = tuple(scenario_metrics(spec, design, ld) for ld in LOADS)
-    result = cross_check(spec, design, LOADS, metrics)
+    result = cross_check(spec, design, LOADS, metrics, GOALS)
     assert result.agrees, result.disagreements
     assert result.max_discrepancy <= 1.0
-    assert {c.metric for c in result.comparisons} == set(TOLERANCES)
+    assert {c.metric for c in result.comparisons} == set(TOLERANCES) | {g.key for g in GOALS}
+    assert {g.key for g in GOALS} == {cls.key for cls in REGISTRY}
 
 
 @pytest.mark.parametrize(
     ("field", "delta"),
-    [("phase_margin_deg", 0.01), ("delay_margin_s", 1e-7), ("bandwidth", 0.01), ("w0db", 0.01),
-     ("effort_nominal_db", 1e-3), ("dc_gain", 1e-5)],
+    [("phase_margin_deg", 0.01), ("delay_margin_s", 1e-7), ("w0db", 0.01), ("effort_nominal_db", 1e-3)],
 )
 def test_a_wrong_metric_is_flagged(field, delta):
     spec = SPECS["table1"]
     load = Load(I_l=0.04)
     m = scenario_metrics(spec, PREVIOUS_DESIGN, load)
     wrong = dataclasses.replace(m, **{field: getattr(m, field) + delta})
-    result = cross_check(spec, PREVIOUS_DESIGN, (load,), (wrong,))
+    goals = Requirements(bandwidth_min=None).goals  # the metric the goal reads is the core's too
+    result = cross_check(spec, PREVIOUS_DESIGN, (load,), (wrong,), goals)
     assert not result.agrees
-    assert [c.metric for c in result.disagreements] == [field]
+    expected = {"phase_margin_deg": "phase_margin_deg", "delay_margin_s": "delay_margin_s", "w0db": "w0db",
+                "effort_nominal_db": "effort_max_db"}[field]
+    assert [c.metric for c in result.disagreements] == [expected]
     assert result.max_discrepancy > 1.0
 
 
@@ -62,9 +70,9 @@ def test_chunked_dense_crossing_is_the_whole_grid_one(corner):
     i = int(np.flatnonzero(np.sign(g[:-1]) != np.sign(g[1:]))[0])
     lw = np.log(DENSE)
     whole = math.exp(lw[i] - g[i] * (lw[i + 1] - lw[i]) / (g[i + 1] - g[i]))
-    assert _first_dense_crossing(mag, level) == whole
+    assert math.isclose(first_dense_crossing(mag, level), whole, rel_tol=1e-14)  # same formula, ulps
     assert math.isclose(whole, corner, rel_tol=1e-6)  # log-log interpolation on 2000 points per decade
 
 
 def test_dense_crossing_is_nan_without_one():
-    assert math.isnan(_first_dense_crossing(lambda w: np.ones_like(w), 0.5))
+    assert math.isnan(first_dense_crossing(lambda w: np.ones_like(w), 0.5))

@@ -46,7 +46,8 @@ def hinf_json():
 
 @pytest.fixture(scope="module")
 def rule_json():
-    rc, out, err = _run(["evaluate", str(PAPER), "--kp", "3", "--wc", "105.4", "--json"])
+    rc, out, err = _run(["evaluate", str(PAPER), "--kp", "3", "--wc", "105.4", "--kd-rule", "exact",
+                         "--json"])
     assert rc == 0 and err == ""
     return json.loads(out)
 
@@ -118,7 +119,7 @@ def test_kd_from_damping_rule(rule_json):
 
 def test_table_names_damping_rule(capsys):
     assert main(["evaluate", str(PAPER), "--kp", "3", "--wc", "105.4"]) == 0
-    assert "damping rule" in capsys.readouterr().out
+    assert "damping-rule fit" in capsys.readouterr().out  # the rule tune uses, by default
 
 
 def _bad_file(tmp_path: Path) -> Path:
@@ -142,7 +143,9 @@ ERRORS = [
     ("nan-wc", lambda tmp: PAPER, ["--kp", "3", "--kd", "0.019", "--wc", "nan"], "design.wc"),
     ("negative-wc-rule", lambda tmp: PAPER, ["--kp", "3", "--wc", "-1"], "design.wc"),
     ("nan-kd", lambda tmp: PAPER, ["--kp", "3", "--kd", "nan", "--wc", "105.4"], "design.Kd"),
-    ("unreachable-damping", lambda tmp: PAPER, ["--kp", "1e6", "--wc", "105.4"], "no K_d"),
+    ("unreachable-damping", lambda tmp: PAPER, ["--kp", "1e6", "--wc", "105.4", "--kd-rule", "exact"],
+     "no K_d"),
+    ("outside-the-fit", lambda tmp: PAPER, ["--kp", "1e6", "--wc", "105.4"], "damping-rule fit's range"),
     ("empty-load-list", _empty_loads, ["--kp", "3", "--wc", "105.4"], "loads"),
     ("overflowing-wc", lambda tmp: PAPER, ["--kp", "3", "--kd", "0.019", "--wc", "1e200"], "wc"),
 ]

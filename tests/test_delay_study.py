@@ -137,23 +137,23 @@ def test_delay_aware_design_keeps_its_requirements(problem):
     """Tuned with the expected delay the sampled loop keeps the requirements; delay-free it does not."""
     # the delay-free optimum is given (tests/test_solve.py tunes it); the study tunes the others
     st = delay_study(problem, delay_free=OPTIMUM, hold_only=False, chirp_duration=20.0, step_duration=1.0)
-    req = problem.requirements
+    req = problem.requirements.active()
     free, expected, calibrated = (st.outcome(k) for k in ("delay-free", "expected delay", "calibrated"))
     # in continuous time the delay-free optimum meets its delay margin (binding) ...
-    assert free.continuous_dm_s == pytest.approx(req.delay_margin_s, rel=1e-3)
+    assert free.continuous_dm_s == pytest.approx(req["delay_margin_s"], rel=1e-3)
     # ... in the sampled loop it keeps less than 90 % of it, and exceeds the effort bound
-    assert free.check("delay_margin_s").value < 0.9 * req.delay_margin_s
+    assert free.check("delay_margin_s").value < 0.9 * req["delay_margin_s"]
     assert {"delay_margin_s", "effort_max_db"} <= set(free.violated)
     # the expected delay (DM_c - DM_d of the delay-free design) recovers the margin to within 2 %
     assert expected.tuned_delay_s == pytest.approx(free.effective.measured_s, rel=1e-12)
-    assert expected.check("delay_margin_s").value == pytest.approx(req.delay_margin_s, rel=0.02)
+    assert expected.check("delay_margin_s").value == pytest.approx(req["delay_margin_s"], rel=0.02)
     # calibrated: every requirement holds in the sampled loop and the simulation, within the
     # calibration's tolerances (1 us, 0.01 dB)
     assert calibrated.violated == ()
-    assert calibrated.check("delay_margin_s").value >= req.delay_margin_s - 1e-6
-    assert calibrated.check("effort_max_db").value <= req.effort_max_db + 0.01
-    assert calibrated.check("phase_margin_deg").value >= req.phase_margin_deg
-    assert calibrated.check("bandwidth_min").value >= req.bandwidth_min
+    assert calibrated.check("delay_margin_s").value >= req["delay_margin_s"] - 1e-6
+    assert calibrated.check("effort_max_db").value <= req["effort_max_db"] + 0.01
+    assert calibrated.check("phase_margin_deg").value >= req["phase_margin_deg"]
+    assert calibrated.check("bandwidth_min").value >= req["bandwidth_min"]
     assert all(c.delay_s > 0.0 for c in st.calibration) and len(st.calibration) <= 4
     # what the delay costs: a slower loop
     assert calibrated.design.wc < free.design.wc and calibrated.bandwidth_sim < free.bandwidth_sim

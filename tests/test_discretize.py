@@ -1,7 +1,7 @@
 """Discrete controllers (seaopt.timedomain.discretize) against independent constructions.
 
 The continuous controller is rebuilt here from its blocks (python-control
-interconnection of C, Q P_n^-1 and Q, written from formulation.md section 2
+interconnection of C, Q P_n^-1 and Q, written from docs/formulation.md section 2
 with numpy's own polynomial routines), and each discretisation is checked
 against python-control's ``sample_system`` on that system, pointwise on the
 unit circle.
@@ -54,7 +54,7 @@ SAMPLED = ("zoh", "tustin", "tustin_prewarp", "backward_euler")
 
 
 def direct_response(spec: LoopSpec, d: Design, omega: np.ndarray, omega_d: float) -> np.ndarray:
-    """u/r and u/y_m evaluated factor by factor at s = j omega (formulation.md section 2)."""
+    """u/r and u/y_m evaluated factor by factor at s = j omega (docs/formulation.md section 2)."""
     s = 1j * omega
     C = d.Kp + d.Kd * s / (1 + s / omega_d)
     if spec.filt.active:

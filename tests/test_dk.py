@@ -19,9 +19,11 @@ import numpy as np
 import pytest
 
 from seaopt.errors import ValidationError
-from seaopt.robust.dk import dk_iteration, fit_scaling, hinf_bisection, scaled_plant
-from seaopt.robust.hinf_synthesis import _freqresp, _verified_norm
+from seaopt.loop.systems import state_space_response
+from seaopt.robust.dk import dk_iteration, hinf_bisection
+from seaopt.robust.dk_scaling import fit_scaling, scaled_plant
 from seaopt.robust.mu import mu_bounds
+from seaopt.robust.norms import verified_norm
 
 PUBLISHED_FIRST = 1.1818  # Skogestad & Postlethwaite Table 8.2, iteration 1 (D = I)
 PUBLISHED_FINAL = 1.0189  # Table 8.2, iteration 3
@@ -55,7 +57,7 @@ def test_distillation_plant_matches_its_block_diagram():
     """Our realisation of Table 8.1 has the hand-derived channels."""
     P = _distillation()
     w = np.logspace(-3, 3, 13)
-    H = _freqresp(P, 1j * w)
+    H = state_space_response(P, 1j * w)
     # spot values computed by hand from the block diagram: v = -(G (u + w_I) + w_P), z_I = W_I u
     s = 1j * w
     g = 1.0 / (75.0 * s + 1.0)
@@ -89,7 +91,7 @@ def test_upper_bound_never_below_lower_bound(distillation_dk):
 def test_returned_controller_is_stabilising_and_its_mu_recomputes(distillation_dk):
     cl = distillation_dk.closed_loop
     assert np.max(np.linalg.eigvals(cl.A).real) < 0.0
-    again = mu_bounds(_freqresp(cl, 1j * distillation_dk.omega), [(1, 1), (1, 1), (2, 2)])
+    again = mu_bounds(state_space_response(cl, 1j * distillation_dk.omega), [(1, 1), (1, 1), (2, 2)])
     np.testing.assert_allclose(again.peak, distillation_dk.mu_peak, rtol=1e-9)
     table = distillation_dk.table()
     assert len(table) == 3 and set(table[0]) >= {"gamma", "mu_peak", "fit_order", "controller_order"}
@@ -107,7 +109,8 @@ def test_fit_scaling_recovers_a_stable_minimum_phase_function(order):
     for z, p in zip(zeros, poles, strict=True):
         true = true * (s + z) / (s + p)
     fit = fit_scaling(w, np.abs(true), order)
-    np.testing.assert_allclose(np.log(np.abs(_freqresp(fit, s)[:, 0, 0])), np.log(np.abs(true)), atol=1e-4)
+    np.testing.assert_allclose(np.log(np.abs(state_space_response(fit, s)[:, 0, 0])), np.log(np.abs(true)),
+                               atol=1e-4)
     assert np.all(np.linalg.eigvals(fit.A).real < 0)
     assert np.all(np.linalg.eigvals(fit.A - fit.B @ np.linalg.solve(fit.D, fit.C)).real < 0)
 
@@ -126,7 +129,7 @@ def test_scaled_plant_scales_each_block():
     Ps = scaled_plant(P, [d], [(1, 1), (1, 1)], 2, 2)
     s = 2j
     dv = (s + 3) / (s + 1)
-    ratio = _freqresp(Ps, np.array([s]))[0] / P.D
+    ratio = state_space_response(Ps, np.array([s]))[0] / P.D
     expect = np.ones((4, 4), dtype=complex)
     expect[0, 1:] = dv
     expect[1:, 0] = 1 / dv
@@ -140,8 +143,8 @@ def test_hinf_bisection_verifies_its_norm():
     P = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]], [[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
     k = hinf_bisection(P, 1, 1, rtol=1e-4)
     assert np.max(np.linalg.eigvals(k.closed_loop.A).real) < 0
-    np.testing.assert_allclose(k.gamma, _verified_norm(P.lft(k.controller)), rtol=1e-9)
-    assert k.gamma <= _verified_norm(P.lft(ct.ss([], [], [], [[0.0]]))) + 1e-9  # no worse than K = 0
+    np.testing.assert_allclose(k.gamma, verified_norm(P.lft(k.controller)), rtol=1e-9)
+    assert k.gamma <= verified_norm(P.lft(ct.ss([], [], [], [[0.0]]))) + 1e-9  # no worse than K = 0
 
 
 def test_dk_iteration_rejects_inconsistent_sizes():
@@ -158,6 +161,7 @@ def test_balanced_truncation_is_recorded_with_its_mu():
     res = dk_iteration(P, [(1, 1), (1, 1), (2, 2)], 2, 2, w, max_iter=1, reduce_to=4)
     assert res.reduced_controller is not None and res.reduced_mu is not None
     assert res.reduced_controller.nstates == 4 and res.to_dict()["reduced_order"] == 4
-    again = mu_bounds(_freqresp(P.lft(res.reduced_controller, 2, 2), 1j * w), [(1, 1), (1, 1), (2, 2)])
+    reduced_loop = P.lft(res.reduced_controller, 2, 2)
+    again = mu_bounds(state_space_response(reduced_loop, 1j * w), [(1, 1), (1, 1), (2, 2)])
     np.testing.assert_allclose(res.reduced_mu.upper, again.upper, rtol=1e-9)
     assert "Balanced truncation to 4 states" in res.markdown()

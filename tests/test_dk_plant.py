@@ -10,8 +10,8 @@ import pytest
 
 from seaopt.errors import ValidationError
 from seaopt.loop.model import TABLE1, loaded_plant, lumped_actuator
+from seaopt.loop.systems import state_space_response
 from seaopt.robust.dk_plant import SEA_BLOCKS, DKWeights, ideal_model, sea_plant
-from seaopt.robust.hinf_synthesis import _freqresp
 
 
 @pytest.mark.parametrize("uncertainty", ["lft", "cover"])
@@ -25,7 +25,7 @@ def test_sea_plant_channels_match_the_block_diagram(uncertainty):
     w = np.logspace(0, 4, 9)
     s = 1j * w
     act = lumped_actuator(TABLE1)
-    H = _freqresp(P, s)
+    H = state_space_response(P, s)
     wn = W.wn * (s / W.wn_zero + 1) / (s / W.wn_pole + 1)
     np.testing.assert_allclose(H[:, 4, 3], wn, rtol=1e-9)  # n_in -> y_m
     np.testing.assert_allclose(H[:, 2, 4], W.wu, rtol=1e-12)  # u -> u_w
@@ -44,7 +44,7 @@ def test_sea_plant_channels_match_the_block_diagram(uncertainty):
 def test_ideal_model_is_the_pd_closed_loop():
     """W_f has unit DC gain (lambda + K_p over 1 + K_p with P_n(0) = 1) and relative degree 2."""
     Wf = ideal_model(TABLE1, 3.0, 0.019)
-    np.testing.assert_allclose(_freqresp(Wf, np.array([0j]))[0, 0, 0].real, 1.0, rtol=1e-12)
+    np.testing.assert_allclose(state_space_response(Wf, np.array([0j]))[0, 0, 0].real, 1.0, rtol=1e-12)
     assert Wf.nstates == 3 and float(Wf.D[0, 0]) == 0.0
     assert SEA_BLOCKS == ((1, 1), (3, 2))
 

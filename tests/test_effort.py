@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from seaopt.goals.effort_rule import EffortRule
 from seaopt.loop.controller import Design
 from seaopt.loop.metrics import nominal_effort_db
 from seaopt.loop.model import Load
 from seaopt.problem import Bounds, load_problem
-from seaopt.tuning.effort import EffortRule
 from seaopt.tuning.nlp import EFFORT_INFEASIBLE, TuningNLP
 from seaopt.tuning.solve import Tuner, backed_off
 
@@ -63,9 +63,11 @@ def test_paper_optimum_sits_on_the_effort_bound(paper, tuner):
     """The paper's binding effort requirement: K_p of the optimum is K_p^max(15 dB)."""
     result = tuner.tune(paper, check=False)
     nlp, _ = tuner.nlp(paper)
-    assert nlp.effort_rule is not None
+    assert "effort_max_db:rule" in nlp.builder.state
     assert result.status == "optimal"
-    assert_allclose(result.design.Kp, nlp.kp_max(backed_off(paper).requirements.effort_max_db), rtol=1e-9)
+    kp_max = nlp.builder.state["effort_max_db:kp_max"]
+    assert_allclose(result.design.Kp, kp_max(backed_off(paper)), rtol=1e-9)
+    assert [b.key for b in result.binding] == ["delay_margin_s", "effort_max_db"]
     assert_allclose(result.evaluation.scenarios[0].effort_nominal_db, 15.0, atol=1e-3)
 
 
@@ -74,7 +76,7 @@ def test_no_effort_samples_in_rule_mode(paper, tuner):
     sampled = TuningNLP(paper, "free", damping="at_least")
     # the free-mode NLP samples the effort on the grid (Kd is a variable there), rule mode does not
     n_grid = paper.grid.points
-    assert sampled.effort_rule is None
+    assert "effort_max_db:rule" not in sampled.builder.state
     assert sampled.constraint_bounds(paper)[0].size >= nlp.constraint_bounds(paper)[0].size + n_grid
 
 
@@ -83,7 +85,7 @@ def test_effort_infeasible_before_ipopt(paper):
     problem = dataclasses.replace(
         paper,
         bounds=Bounds(Kp=(2.0, 20.0), Kd=paper.bounds.Kd, wc=paper.bounds.wc),
-        requirements=dataclasses.replace(paper.requirements, effort_max_db=6.0),
+        requirements=paper.requirements.replace(effort_max_db=6.0),
     )
     result = Tuner().tune(problem, check=False)
     assert result.status == "infeasible"
@@ -100,11 +102,12 @@ def test_design_load_bandwidth_is_a_bound(paper, tuner):
     other = dataclasses.replace(paper, objective=elsewhere)
     freed = np.isneginf(nlp.constraint_bounds(paper)[0]) & np.isfinite(nlp.constraint_bounds(other)[0])
     assert freed.sum() == paper.grid.points // 16  # the one band of the only scenario
-    log_wb = 2 + len(paper.loads)
-    assert_allclose(nlp.bounds(paper)[0][log_wb], math.log(paper.requirements.bandwidth_min), rtol=1e-15)
-    assert nlp.bounds(other)[0][log_wb] < math.log(paper.requirements.bandwidth_min)
+    log_wb = nlp.builder.x_index("log_omega_b").start
+    level = paper.requirements.active()["bandwidth_min"]
+    assert_allclose(nlp.bounds(paper)[0][log_wb], math.log(level), rtol=1e-15)
+    assert nlp.bounds(other)[0][log_wb] < math.log(level)
     for level in (100.0, 130.0):  # below the optimum's 142 rad/s: same optimum, no rebuild
-        problem = dataclasses.replace(paper, requirements=dataclasses.replace(paper.requirements,
+        problem = dataclasses.replace(paper, requirements=paper.requirements.replace(
                                                                            bandwidth_min=level))
         builds = tuner.builds
         result = tuner.tune(problem, check=False)
@@ -123,4 +126,4 @@ def test_no_bound_with_a_loop_delay(paper, tuner):
     with pytest.raises(ValueError, match="loop delay"):
         EffortRule(spec, tuner.fit(delayed), 0.0, 20.0)
     nlp, _ = tuner.nlp(delayed)
-    assert nlp.effort_rule is None
+    assert "effort_max_db:rule" not in nlp.builder.state

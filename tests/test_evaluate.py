@@ -8,11 +8,13 @@ import math
 
 import pytest
 
+from seaopt.errors import ValidationError
 from seaopt.evaluate import check_requirements, evaluate
+from seaopt.goals import Requirements
+from seaopt.goals.context import Scenario
 from seaopt.loop.model import TABLE1
 from seaopt.problem import load_problem, problem_from_dict
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
-from seaopt.requirements import Requirements
 
 
 def _problem(**req):
@@ -51,9 +53,12 @@ def test_worst_case_over_scenarios():
 
 
 def test_kd_from_the_damping_rule(paper_path):
-    ev = evaluate(load_problem(paper_path), Kp=3.0, wc=105.4, check=False)
-    assert ev.kd_source == "damping rule"
-    assert ev.design.Kd == pytest.approx(0.0197, rel=1e-3)
+    exact = evaluate(load_problem(paper_path), Kp=3.0, wc=105.4, kd_rule="exact", check=False)
+    assert exact.kd_source == "damping rule"
+    assert exact.design.Kd == pytest.approx(0.0197, rel=1e-3)
+    fit = evaluate(load_problem(paper_path), Kp=3.0, wc=105.4, check=False)  # the rule tune uses
+    assert fit.kd_source == "damping-rule fit"
+    assert fit.design.Kd == pytest.approx(0.0204, rel=5e-3)  # the degree-8 fit is 3 % off at K_p = 3
 
 
 def test_switched_off_requirements_are_not_checked():
@@ -62,16 +67,19 @@ def test_switched_off_requirements_are_not_checked():
     assert {r.name for r in ev.requirements} == {"stable", "phase_margin_deg", "delay_margin_s"}
 
 
-def test_loaded_effort_is_unbounded_for_a_free_load():
-    ev = evaluate(_problem(effort_map="loaded"), **PREVIOUS_DESIGN.as_dict(), check=False)
-    effort = next(r for r in ev.requirements if r.name == "effort_max_db")
-    assert math.isinf(effort.value) and not effort.holds
+def test_loaded_effort_of_a_free_load_is_rejected_up_front():
+    with pytest.raises(ValidationError, match="loads.d_l"):
+        _problem(effort_map="loaded")
 
 
 def test_nan_metric_counts_as_violated():
-    m = evaluate(_problem(), **PREVIOUS_DESIGN.as_dict(), check=False).scenarios
+    problem = _problem()
+    m = evaluate(problem, **PREVIOUS_DESIGN.as_dict(), check=False).scenarios
     broken = (dataclasses.replace(m[0], bandwidth=math.nan),) + m[1:]
-    checks = check_requirements(Requirements(), broken)
+    spec = problem.spec()
+    scenarios = tuple(Scenario(spec, PREVIOUS_DESIGN, ld, s)
+                      for ld, s in zip(problem.loads, broken, strict=True))
+    checks = check_requirements(Requirements(), scenarios)
     bw = next(r for r in checks if r.name == "bandwidth_min")
     assert not bw.holds and math.isnan(bw.value)
 

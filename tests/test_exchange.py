@@ -15,6 +15,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from seaopt.evaluate import evaluate
+from seaopt.goals.sampling import BAND_MARGIN, Samples
 from seaopt.loop.metrics import crossings
 from seaopt.loop.model import Load
 from seaopt.loop.responses import dc_value, frequency_response
@@ -22,7 +23,6 @@ from seaopt.problem import load_problem
 from seaopt.references import REPORT_DESIGN
 from seaopt.tuning.exchange import dip_bottom, refined
 from seaopt.tuning.guess import grid_guess
-from seaopt.tuning.samples import BAND_MARGIN, Samples
 from seaopt.tuning.solve import Tuner, backed_off
 
 
@@ -31,7 +31,7 @@ def _variant(paper_path, loads=(0.04,), design_load=0.04):
     return dataclasses.replace(
         base, loads=tuple(Load(I_l=x) for x in loads),
         objective=dataclasses.replace(base.objective, design_load=Load(I_l=design_load)),
-        requirements=dataclasses.replace(base.requirements, effort_max_db=9.0))
+        requirements=base.requirements.replace(effort_max_db=9.0))
 
 
 def _first_solve(problem):
@@ -62,7 +62,7 @@ def test_raw_solve_holds_a_dip_between_band_samples(single):
     assert raw.omega_b > 500.0 and ev.design_point.bandwidth < 12.0
     assert ev.violated == ("bandwidth_min",)
     # every band sample holds the margin (the NLP is right at its samples, to IPOPT's tolerance)
-    samples = nlp.default_samples().first * raw.omega_b
+    samples = nlp.default_samples()["objective:band"] * raw.omega_b
     assert np.all(_half_power_excess(problem, ev.design, problem.loads[0], samples) >= BAND_MARGIN - 1e-7)
 
 
@@ -90,11 +90,12 @@ def test_refined_moves_first_band_samples_onto_the_dip(single):
     new = refined(nlp, problem, raw, ev)
     default = nlp.default_samples()
     assert new is not None
-    assert_allclose(new.effort, default.effort, rtol=0)  # nothing about the effort was found
-    assert_allclose(new.minimum, default.minimum, rtol=0)
-    assert new.first.shape == default.first.shape and np.all(np.diff(new.first) >= 0.0)
+    assert "effort_max_db:omega" not in default.values  # rule mode: the effort is an exact K_p bound
+    assert_allclose(new["bandwidth_min:band"], default["bandwidth_min:band"], rtol=0)  # the design load's
+    first = new["objective:band"]
+    assert first.shape == default["objective:band"].shape and np.all(np.diff(first) >= 0.0)
     bottom = dip_bottom(problem.spec(), ev.design, problem.loads[0], raw.omega_b)
-    assert np.min(np.abs(np.log(new.first * raw.omega_b / bottom))) < 1e-12
+    assert np.min(np.abs(np.log(first * raw.omega_b / bottom))) < 1e-12
 
 
 def test_refined_is_none_when_the_exact_check_finds_nothing(paper_path):
@@ -105,9 +106,9 @@ def test_refined_is_none_when_the_exact_check_finds_nothing(paper_path):
 
 
 @pytest.mark.parametrize(("loads", "design_load", "moved"), [
-    ((0.04,), 0.04, "first"),
-    ((0.04, 0.2), 0.2, "minimum"),  # the dip is at a load other than the design load
-    ((0.01, 0.04), 0.01, "first"),
+    ((0.04,), 0.04, "objective:band"),
+    ((0.04, 0.2), 0.2, "bandwidth_min:band"),  # the dip is at a load other than the design load
+    ((0.01, 0.04), 0.01, "objective:band"),
 ])
 def test_tune_exchanges_samples_without_rebuilding(paper_path, loads, design_load, moved):
     problem = _variant(paper_path, loads, design_load)
@@ -115,13 +116,13 @@ def test_tune_exchanges_samples_without_rebuilding(paper_path, loads, design_loa
     assert not ev.feasible
     new = refined(nlp, problem, raw, ev)
     default = nlp.default_samples()
-    assert not np.array_equal(getattr(new, moved), getattr(default, moved))
+    assert not np.array_equal(new[moved], default[moved])
     tuner = Tuner()
     result = tuner.tune(problem)
     assert result.status == "optimal", result.message
     assert tuner.builds == 1 and result.solver.refinements >= 1
     assert result.evaluation.check is not None and result.evaluation.check.agrees
-    level = problem.requirements.bandwidth_min
+    level = problem.requirements.active()["bandwidth_min"]
     assert all(m.bandwidth >= level for m in result.evaluation.scenarios)
     # the dip now stays above half power (strictly: the band rows keep BAND_MARGIN at their samples)
     for load in problem.loads:
@@ -132,13 +133,13 @@ def test_tune_exchanges_samples_without_rebuilding(paper_path, loads, design_loa
 def test_samples_are_checked_against_the_nlp(single):
     _, nlp, _, _ = single
     d = nlp.default_samples()
-    with pytest.raises(ValueError, match="`samples.first` must have shape"):
-        nlp.full_samples(Samples(first=d.first[:-1]))
-    with pytest.raises(ValueError, match=r"`samples.first` must lie in \(0, 1\]"):
-        nlp.full_samples(Samples(first=np.where(np.arange(d.first.size) == 0, 1.5, d.first)))
-    with pytest.raises(ValueError, match="`samples.effort` must lie in"):
-        nlp.full_samples(Samples(effort=-d.effort))
-    filled = nlp.full_samples(Samples(first=d.first * 0.5))
-    assert_allclose(filled.effort, d.effort, rtol=0)
-    assert_allclose(filled.first, d.first * 0.5, rtol=0)
-    assert math.isclose(float(filled.minimum.max()), 1.0)
+    first = d["objective:band"]
+    with pytest.raises(ValueError, match=r"`samples\['objective:band'\]` must have shape"):
+        nlp.full_samples(Samples({"objective:band": first[:-1]}))
+    with pytest.raises(ValueError, match=r"must lie in \(0, 1\]"):
+        nlp.full_samples(Samples({"objective:band": np.where(np.arange(first.size) == 0, 1.5, first)}))
+    with pytest.raises(ValueError, match="unknown samples"):
+        nlp.full_samples(Samples({"effort": first}))
+    filled = nlp.full_samples(Samples({"objective:band": first * 0.5}))
+    assert_allclose(filled["objective:band"], first * 0.5, rtol=0)
+    assert math.isclose(float(filled["bandwidth_min:band"].max()), 1.0)

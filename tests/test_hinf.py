@@ -1,4 +1,4 @@
-"""The previous H-infinity DOB design (formulation.md section 6) and the full-order synthesis."""
+"""The previous H-infinity DOB design (docs/formulation.md section 6) and the full-order synthesis."""
 
 import functools
 import math
@@ -10,18 +10,18 @@ import pytest
 
 from seaopt.errors import SeaoptError, ValidationError
 from seaopt.loop.controller import BUTTERWORTH2
-from seaopt.robust import hinf
-from seaopt.robust.hinf import (
+from seaopt.robust.hinf import hinf_dob_design
+from seaopt.robust.hinf_control import mixed_sensitivity_systems
+from seaopt.robust.hinf_nlp import branch_function
+from seaopt.robust.hinf_synthesis import SynthesisPlant, fixed_structure_cost, full_order_synthesis
+from seaopt.robust.mixed_sensitivity import (
     REPORT_WEIGHTS,
     MixedSensitivityWeights,
     branch_responses,
-    hinf_dob_design,
     mixed_sensitivity_peak,
-    mixed_sensitivity_systems,
 )
-from seaopt.robust.hinf_synthesis import SynthesisPlant, fixed_structure_cost, full_order_synthesis
 
-# formulation.md section 6 (the report's previous H-infinity design): w_c = 105.40 rad/s, peak about 0.857
+# docs/formulation.md section 6 (the report's previous H-infinity design): w_c = 105.40 rad/s, peak ~0.857
 REF_WC = 105.40
 REF_PEAK = 0.857
 # the report prints w_c = 105.4: agree to 0.1 %; it prints the peak to three decimals: half a unit of 1e-3
@@ -146,7 +146,7 @@ def test_systems_match_closed_form():
 
 
 def test_casadi_branches_match_numpy_and_finite_differences():
-    fn = hinf._branch_function(BUTTERWORTH2, REPORT_WEIGHTS)
+    fn = branch_function(BUTTERWORTH2, REPORT_WEIGHTS)
     w = np.array([30.0, 81.1, 162.3, 900.0])
     lwc = math.log(105.4)
     a2, b2 = (np.asarray(v).ravel() for v in fn.map(w.size)(casadi.DM(w).T, lwc))

@@ -124,7 +124,7 @@ def test_without_requirements_builds_the_bare_tuning_nlp() -> None:
     assert bare.requirements.active() == {} and bare.loads == (PROBLEM.objective.design_load,)
     nlp = MuNLP(SMALL, SETUP, "peak", fit=FIT, points=10, requirements=False)
     assert nlp.nlp.structure == NLPStructure.of(bare, "rule")
-    assert nlp.nlp.structure.requirements == () and nlp.nlp.structure.n_scenarios == 1
+    assert nlp.nlp.structure.goals == () and nlp.nlp.structure.n_scenarios == 1
 
 
 def test_rejects_unknown_use() -> None:

@@ -9,10 +9,12 @@ import numpy as np
 import pytest
 
 from seaopt.loop.controller import Design
+from seaopt.plots.mu import mu_figures
 from seaopt.problem import load_problem
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
 from seaopt.robust.interconnection import robust_setup
-from seaopt.robust.mu_study import SWEEP, DesignMu, analyse_design, mu_figures, mu_study
+from seaopt.robust.mu_analysis import SWEEP, DesignMu, analyse_design
+from seaopt.robust.mu_study import mu_study
 
 matplotlib.use("Agg")
 
@@ -141,7 +143,7 @@ def test_real_parameter_boundary_is_where_the_poles_cross(delay: float, design: 
 
     from seaopt.loop.metrics import stability
     from seaopt.loop.model import Load
-    from seaopt.robust.mu_study import real_parametric_range
+    from seaopt.robust.mu_analysis import real_parametric_range
 
     problem = dataclasses.replace(PAPER, loop_delay_s=delay)
     lo, hi = real_parametric_range(problem, SETUP, design)
@@ -152,6 +154,6 @@ def test_real_parameter_boundary_is_where_the_poles_cross(delay: float, design: 
 
 
 def test_real_parameter_range_without_delay_is_every_inertia() -> None:
-    from seaopt.robust.mu_study import real_parametric_range
+    from seaopt.robust.mu_analysis import real_parametric_range
 
     assert real_parametric_range(PAPER, SETUP, REPORT_DESIGN) == (0.0, np.inf)

@@ -52,7 +52,7 @@ def test_landscape_draws_start_optimum_and_boundaries(problem, tuned, tmp_path):
     fig = plots.objective_landscape(problem, fit, result=result, guess=guess, shape=(12, 12))
     texts = " | ".join(_legend_texts(fig))
     for words in ("optimum", "initial guess", "phase margin ≥ 45 deg", "delay margin ≥ 1.25 ms",
-                  "bandwidth ≥ 40 rad/s", "≤ 15 dB", "stability", "infeasible", "grid point"):
+                  "bandwidth of H_ry ≥ 40 rad/s", "≤ 15 dB", "stability", "infeasible", "grid point"):
         assert words in texts
     ax = fig.axes[0]
     points = {(round(x, 6), round(y, 6)) for line in ax.get_lines()

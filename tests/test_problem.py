@@ -10,10 +10,10 @@ import pytest
 from numpy.testing import assert_allclose
 
 from seaopt.errors import ProblemFileError, SeaoptError, ValidationError
+from seaopt.goals import Requirements
 from seaopt.loop.controller import BUTTERWORTH2, QFilter
 from seaopt.loop.model import TABLE1, Load
 from seaopt.problem import Bounds, Grid, TuningProblem, load_problem, problem_from_dict
-from seaopt.requirements import Requirements
 
 PAPER = Path(__file__).parent.parent / "problems" / "paper.toml"
 
@@ -121,7 +121,7 @@ def test_scalar_load(tmp_path):
 
 def test_requirement_switched_off(tmp_path):
     prob = load_problem(_write(tmp_path, rest="[requirements]\nbandwidth_min = false\neffort_max_db = 12.0"))
-    assert prob.requirements.bandwidth_min is None
+    assert "bandwidth_min" not in prob.requirements.active()
     assert prob.requirements.active() == {
         "phase_margin_deg": 45.0, "delay_margin_s": 1.25e-3, "effort_max_db": 12.0,
     }

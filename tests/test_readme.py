@@ -19,3 +19,17 @@ def test_ci_runs_the_readme_test_command():
     lines = [ln.strip() for ln in (ROOT / ".ci" / "run").read_text().splitlines()]
     assert 'python -m pip install --quiet -e ".[test]"' in lines
     assert lines[-1] == "pytest"  # the README's test command, last, so its status is CI's
+
+
+def test_readme_table_of_goals_is_the_registry():
+    """Regenerate with: python -c "from seaopt.goals.requirements import goal_table; print(goal_table())"."""
+    from seaopt.goals.requirements import goal_table
+
+    text = (ROOT / "README.md").read_text()
+    start, end = "<!-- goals table: begin -->\n", "\n<!-- goals table: end -->"
+    assert text[text.index(start) + len(start):text.index(end)] == goal_table()
+
+
+def test_docs_links_stay_inside_the_repository():
+    for path in [ROOT / "README.md", *(ROOT / "docs").glob("*.md"), *(ROOT / "seaopt").rglob("*.py")]:
+        assert "shared/design" not in path.read_text(), path

@@ -11,15 +11,8 @@ import pytest
 from seaopt.cli import main
 from seaopt.loop.metrics import scenario_metrics
 from seaopt.problem import load_problem
-from seaopt.report.build import (
-    COMPARISON_LOADS,
-    SECTIONS,
-    Section,
-    TimeDomainOptions,
-    compute_report,
-    printed_vs_computed,
-    write_report,
-)
+from seaopt.report.build import COMPARISON_LOADS, SECTIONS, compute_report, printed_vs_computed, write_report
+from seaopt.report.data import Section, TimeDomainOptions
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "problems" / "paper.toml"

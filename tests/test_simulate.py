@@ -17,9 +17,11 @@ from seaopt.loop.model import TABLE1, Load, loaded_plant, lumped_actuator, three
 from seaopt.loop.responses import LoopSpec, frequency_response
 from seaopt.loop.systems import closed_loop
 from seaopt.references import PREVIOUS_DESIGN
+from seaopt.timedomain import sim_stepping as stepping
 from seaopt.timedomain.discretize import discretize
 from seaopt.timedomain.signals import chirp, step, step_metrics, time_grid
-from seaopt.timedomain.simulate import SimulationSpec, _lumped_plant, simulate
+from seaopt.timedomain.sim_plant import lumped_state_space
+from seaopt.timedomain.simulate import SimulationSpec, simulate
 
 # the module itself (a package-level re-export of the function `simulate` would shadow the attribute)
 sim = importlib.import_module("seaopt.timedomain.simulate")
@@ -50,9 +52,9 @@ def _max_error(design: Design, plant_model: str, Ts: float, signal: str) -> floa
 
 
 def test_lumped_plant_is_the_loaded_plant():
-    # tau_m -> tau of the 4-state lumped model against formulation.md's P(s), also with d_gl, d_l > 0
+    # tau_m -> tau of the 4-state lumped model against docs/formulation.md's P(s), also with d_gl, d_l > 0
     for params, load in ((TABLE1, LOAD), (dataclasses.replace(TABLE1, d_gl=5.0), Load(I_l=2.0, d_l=0.3))):
-        pl = _lumped_plant(params, load)
+        pl = lumped_state_space(params, load)
         sys = ct.ss(pl.A, pl.b_m[:, None], pl.c[None, :], 0.0)
         num, den = loaded_plant(lumped_actuator(params), load.I_l, load.d_l)
         s = 1j * np.geomspace(0.1, 1e4, 30)
@@ -122,8 +124,8 @@ def test_vm_and_compiled_updates_agree():
 
 
 def test_failed_compilation_falls_back_to_the_vm(monkeypatch):
-    monkeypatch.setitem(sim._JIT_OPTIONS, "flags", ["--not-a-compiler-flag"])
-    sim._chunk_function.cache_clear()
+    monkeypatch.setitem(stepping._JIT_OPTIONS, "flags", ["--not-a-compiler-flag"])
+    stepping.chunk_function.cache_clear()
     try:
         spec = SimulationSpec(**QUIET)
         t = time_grid(0.01, spec.Ts)
@@ -131,7 +133,7 @@ def test_failed_compilation_falls_back_to_the_vm(monkeypatch):
         with pytest.raises(SeaoptError, match=r"simulation\.jit"):
             simulate(TABLE1, PAPER, dataclasses.replace(spec, jit=True), step(t), load=LOAD)
     finally:
-        sim._chunk_function.cache_clear()  # no fall-back left cached for later tests
+        stepping.chunk_function.cache_clear()  # no fall-back left cached for later tests
 
 
 def test_saturation_limits_the_applied_torque():
@@ -170,7 +172,8 @@ def test_step_metrics_of_the_paper_design():
     spec = SimulationSpec(**QUIET)
     t = time_grid(0.5, spec.Ts)
     m = step_metrics(simulate(TABLE1, PAPER, spec, step(t, 1.0, t_step=0.01), load=LOAD))
-    # a free load: the loaded DC gain H_ry(0) is below 1 (formulation.md section 1), independently evaluated
+    # a free load: the loaded DC gain H_ry(0) is below 1 (docs/formulation.md section 1), evaluated
+    # independently
     h0 = abs(frequency_response(LoopSpec(lumped_actuator(TABLE1), lumped_actuator(TABLE1), BUTTERWORTH2),
                                 "H_ry", PAPER, np.array([1e-3]), LOAD)[0])
     assert m.steady_state_error == pytest.approx(1.0 - h0, rel=1e-3)

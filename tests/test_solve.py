@@ -11,7 +11,8 @@ import pytest
 
 from seaopt.evaluate import evaluate
 from seaopt.problem import load_problem
-from seaopt.tuning.solve import IPOPT_STATUS, Tuner, tune
+from seaopt.tuning.solve import Tuner, tune
+from seaopt.tuning.status import IPOPT_STATUS
 
 assert casadi.has_nlpsol("ipopt"), "IPOPT must be present: solver tests may not skip"
 
@@ -102,7 +103,7 @@ def _perturb(problem, changes):
     if "plant" in changes:
         out = dataclasses.replace(out, plant=dataclasses.replace(out.plant, **changes["plant"]))
     if "requirements" in changes:
-        out = dataclasses.replace(out, requirements=dataclasses.replace(out.requirements,
+        out = dataclasses.replace(out, requirements=out.requirements.replace(
                                                                         **changes["requirements"]))
     if "objective" in changes:
         out = dataclasses.replace(out, objective=dataclasses.replace(out.objective, **changes["objective"]))

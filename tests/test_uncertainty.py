@@ -37,7 +37,7 @@ def test_load_range_rejects_bad_values(kwargs: dict[str, object], field: str) ->
 
 
 def test_free_load_error_is_minus_one_at_dc() -> None:
-    # P(0) = 0 for a free load (formulation.md section 1): delta -> -1 for every inertia
+    # P(0) = 0 for a free load (docs/formulation.md section 1): delta -> -1 for every inertia
     assert_allclose(relative_error(ACT, np.array([0.04, 1.0, 10.0]), np.array([1e-9])), -1.0, atol=1e-7)
 
 

@@ -28,6 +28,7 @@ from scipy.optimize import brentq, minimize_scalar
 from .controller import Design
 from .model import Load
 from .responses import LoopSpec, characteristic_polynomial, dc_value, response_function
+from .sampled import db, expected_origin_poles
 
 __all__ = [
     "MetricGrid",
@@ -109,12 +110,15 @@ def crossings(g: Callable[[np.ndarray], np.ndarray], omega: np.ndarray) -> list[
     return sorted(out)
 
 
-def peak(h: Response, omega: np.ndarray, dc: float) -> tuple[float, float]:
+def peak(h: Response, omega: np.ndarray, dc: float, at_infinity: bool = False) -> tuple[float, float]:
     """Supremum of ``|h(jw)|`` over ``w >= 0``: ``(value, omega_at_peak)``.
 
     The grid maximum is refined by a bounded search between its neighbours;
-    the DC limit ``dc`` counts too (frequency 0), so a monotone map that is
-    largest at DC is not under-estimated.
+    the DC limit ``dc`` counts too (frequency 0), and with ``at_infinity`` (a
+    continuous-time map; a sampled one is periodic) so does the value at
+    :data:`OMEGA_INF` (returned as ``omega = inf``): a map that is largest at DC or
+    approaches its supremum as ``w -> inf`` (the nominal effort tends to
+    ``lambda + K_p`` from below) is not under-estimated.
     """
     mag = np.abs(h(omega))
     i = int(np.argmax(mag))
@@ -129,8 +133,16 @@ def peak(h: Response, omega: np.ndarray, dc: float) -> tuple[float, float]:
         if -res.fun > best:
             best, where = float(-res.fun), math.exp(res.x)
     if abs(dc) >= best:
-        return abs(dc), 0.0
+        best, where = abs(dc), 0.0
+    at_inf = float(np.abs(h(np.array([OMEGA_INF])))[0]) if at_infinity else -math.inf
+    if at_inf > best:
+        return at_inf, math.inf
     return best, where
+
+
+#: frequency [rad/s] standing for ``w -> inf`` in :func:`peak`: far above any mode of an actuator loop,
+#: where a proper rational map is at its limit to ~1e-10 (relative) and float64 still holds its powers
+OMEGA_INF = 1e12
 
 
 @dataclass(frozen=True)
@@ -168,8 +180,8 @@ def stability(spec: LoopSpec, design: Design, load: Load | None) -> Stability:
     at_origin = int(np.flatnonzero(chi[::-1])[0])  # exact zeros: see responses.dc_value
     rest = np.roots(chi[: len(chi) - at_origin])
     # the origin mode is the DOB integrator cancelling the free load's zero: no DOB, no mode
-    free_load = load is not None and load.d_l == 0.0 and spec.filt.active
-    explained = at_origin == (1 if free_load else 0)
+    expected = expected_origin_poles(load, spec.filt.active)
+    explained = at_origin == expected
     abscissa = float(np.max(rest.real)) if rest.size else -math.inf
     poles = tuple(complex(p) for p in np.concatenate([rest, np.zeros(at_origin)]))
     stable = bool(explained and abscissa < 0.0)
@@ -179,7 +191,7 @@ def stability(spec: LoopSpec, design: Design, load: Load | None) -> Stability:
         stable = min((c.dm_s for c in cross), default=math.inf) > spec.delay
     return Stability(
         stable=stable,
-        origin_mode=at_origin == 1 and free_load,
+        origin_mode=at_origin == 1 and expected == 1,
         poles=poles,
         spectral_abscissa=abscissa,
     )
@@ -231,10 +243,6 @@ def objective_value(weight: float, omega_b: float, omega_0db: float) -> float:
     return weight / omega_b + (1.0 - weight) / omega_0db
 
 
-def _db(x: float) -> float:
-    return 20.0 * math.log10(x) if x > 0.0 else -math.inf
-
-
 @dataclass(frozen=True)
 class ScenarioMetrics:
     """Exact metrics of one design in one load scenario.
@@ -277,7 +285,8 @@ def nominal_effort_db(spec: LoopSpec, design: Design, omega: np.ndarray | None =
     ``omega``: bracketing grid [rad/s] (default :class:`MetricGrid`).
     """
     omega = MetricGrid().omega() if omega is None else omega
-    return _db(peak(_response(spec, "H_ru", design, None), omega, dc_value(spec, "H_ru", design, None))[0])
+    h = _response(spec, "H_ru", design, None)
+    return float(db(peak(h, omega, dc_value(spec, "H_ru", design, None), at_infinity=True)[0]))
 
 
 def scenario_metrics(
@@ -305,7 +314,7 @@ def scenario_metrics(
     w_b = bandwidth(resp["H_ry"], dc["H_ry"], omega)
     w_0 = transparency_crossover(resp["H_qly"], omega)
     gm = min((g for _, g in phase_cross), key=abs, default=math.inf)
-    effort_loaded = math.inf if math.isinf(dc["H_ru"]) else peak(resp["H_ru"], omega, dc["H_ru"])[0]
+    effort_loaded = math.inf if math.isinf(dc["H_ru"]) else peak(resp["H_ru"], omega, dc["H_ru"], True)[0]
     return ScenarioMetrics(
         I_l=load.I_l,
         d_l=load.d_l,
@@ -317,10 +326,10 @@ def scenario_metrics(
         delay_margin_s=min((c.dm_s for c in cross), default=math.inf),
         gain_margin_db=gm,
         effort_nominal_db=nominal_effort_db(spec, design, omega),
-        effort_loaded_db=_db(effort_loaded),
-        peak_ry_db=_db(peak(resp["H_ry"], omega, dc["H_ry"])[0]),
-        peak_dy_db=_db(peak(resp["H_dy"], omega, dc["H_dy"])[0]),
-        peak_ny_db=_db(peak(resp["H_ny"], omega, dc["H_ny"])[0]),
+        effort_loaded_db=float(db(effort_loaded)),
+        peak_ry_db=float(db(peak(resp["H_ry"], omega, dc["H_ry"], True)[0])),
+        peak_dy_db=float(db(peak(resp["H_dy"], omega, dc["H_dy"], True)[0])),
+        peak_ny_db=float(db(peak(resp["H_ny"], omega, dc["H_ny"], True)[0])),
         objective=objective_value(weight, w_b, w_0),
         crossovers=cross,
         phase_crossovers=phase_cross,

@@ -52,13 +52,13 @@ def first_crossings(omega: np.ndarray, mag: np.ndarray, level: float | np.ndarra
         g = np.log(m) - np.log(lev)[:, None]
     change = np.sign(g[:, :-1]) != np.sign(g[:, 1:])
     has = change.any(axis=1)
-    i = np.argmax(change, axis=1)
-    rows = np.arange(m.shape[0])
+    rows = np.flatnonzero(has)
+    i = np.argmax(change[rows], axis=1)
     lw = np.log(np.asarray(omega, dtype=float))
-    a, b = lw[i], lw[np.minimum(i + 1, lw.size - 1)]
-    ga, gb = g[rows, i], g[rows, np.minimum(i + 1, lw.size - 1)]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        out = np.where(has, np.exp(a - ga * (b - a) / (gb - ga)), math.nan)
+    a, b = lw[i], lw[i + 1]
+    ga, gb = g[rows, i], g[rows, i + 1]
+    out = np.full(m.shape[0], math.nan)
+    out[rows] = np.exp(a - ga * (b - a) / (gb - ga))
     return out if np.ndim(mag) > 1 else out.reshape(())
 
 
@@ -72,20 +72,24 @@ def expected_origin_poles(load: Load | None, dob_active: bool) -> int:
     return 1 if (load is not None and load.d_l == 0.0 and dob_active) else 0
 
 
-def split_origin(poles: np.ndarray, at: complex = 0.0) -> tuple[int, np.ndarray]:
-    """How many of ``poles`` sit on ``at`` (within :data:`ORIGIN_RTOL`), and the others."""
+def split_origin(
+    poles: np.ndarray, at: complex = 0.0, rtol: float = ORIGIN_RTOL
+) -> tuple[int, np.ndarray]:
+    """How many of ``poles`` sit on ``at`` (within ``rtol`` of ``max(1, max |pole|)``), and the others."""
     p = np.asarray(poles, dtype=complex).ravel()
     scale = max(1.0, float(np.max(np.abs(p)))) if p.size else 1.0
-    near = np.abs(p - at) <= ORIGIN_RTOL * scale
+    near = np.abs(p - at) <= rtol * scale
     return int(np.count_nonzero(near)), p[~near]
 
 
-def poles_stable(poles: np.ndarray, expected_origin: int, *, discrete: bool = False) -> bool:
+def poles_stable(poles: np.ndarray, expected_origin: int, *, discrete: bool = False,
+                 rtol: float = ORIGIN_RTOL) -> bool:
     """Stable up to ``expected_origin`` explained poles on the origin (``z = 1`` if ``discrete``).
 
     Every other pole must have ``Re s < 0`` (or ``|z| < 1``), and exactly ``expected_origin``
     poles may sit on the origin: one more (or one missing) means the cancellation failed.
+    ``rtol``: how closely the eigenvalue routine resolves the origin pole (:func:`split_origin`).
     """
-    n, rest = split_origin(poles, 1.0 if discrete else 0.0)
+    n, rest = split_origin(poles, 1.0 if discrete else 0.0, rtol)
     inside = np.abs(rest) < 1.0 if discrete else rest.real < 0.0
     return bool(n == expected_origin and np.all(inside))

@@ -81,6 +81,8 @@ __all__ = [
     "closed_loop",
     "transparency_loop",
     "loop_gain_system",
+    "state_space_response",
+    "channel_response",
     "map_response",
     "map_response_function",
     "closed_loop_poles",
@@ -448,21 +450,57 @@ def loop_gain_system(spec: LoopSpec, design: Design, load: Load | None = None) -
     return ct.ss(sys.A, sys.B, -sys.C, -sys.D, inputs=["tau_m"], outputs=["u_return"])
 
 
-def channel_response(sys: ct.StateSpace, out: str, inp: str, omega: np.ndarray) -> np.ndarray:
-    """One channel ``C_i (sI - A)^-1 B_j + D_ij`` of ``sys`` at ``s``, shape ``(n_omega,)``.
+def state_space_response(
+    sys: ct.StateSpace, s: np.ndarray, channel: tuple[int | str, int | str] | None = None
+) -> np.ndarray:
+    """Frequency response ``C (sI - A)^-1 B + D`` of ``sys`` at the complex points ``s``.
 
-    One batched LU solve per frequency for the single input column needed (python-control's
-    ``sys(s)`` evaluates every channel, one slycot call per frequency). ``omega`` in rad/s.
+    One batched LU solve per point (python-control's ``sys(s)`` makes one slycot call per point),
+    and with ``channel`` only for the one input column needed.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        The system.
+    s : numpy.ndarray
+        Complex points [rad/s, or the system's normalised unit], shape ``(n_s,)``: ``1j * omega``
+        for the frequency response at ``omega``, ``0`` for the DC gain.
+    channel : (int or str, int or str), optional
+        ``(output, input)`` by index or signal label: return that channel only.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(n_s, n_outputs, n_inputs)``; ``(n_s,)`` with ``channel``.
+
+    Examples
+    --------
+    >>> sys = ct.ss([[-2.0]], [[1.0]], [[2.0]], [[0.0]], inputs="u", outputs="y")
+    >>> state_space_response(sys, np.array([0.0, 2j]), channel=("y", "u")).round(6)
+    array([1. +0.j , 0.5-0.5j])
     """
-    s = 1j * np.atleast_1d(np.asarray(omega, dtype=float))
-    i, j = sys.output_labels.index(out), sys.input_labels.index(inp)
-    A, b = np.asarray(sys.A, dtype=float), np.asarray(sys.B, dtype=float)[:, j]
+    s = np.atleast_1d(np.asarray(s, dtype=complex))
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
+    if channel is not None:
+        out, inp = channel
+        i = sys.output_labels.index(out) if isinstance(out, str) else out
+        j = sys.input_labels.index(inp) if isinstance(inp, str) else inp
+        B, C, D = B[:, j : j + 1], C[i : i + 1], D[i : i + 1, j : j + 1]
     n = A.shape[0]
     if n == 0:
-        return np.full(s.shape, complex(sys.D[i, j]))
-    M = s[:, None, None] * np.eye(n)[None, :, :] - A[None, :, :]
-    x = np.linalg.solve(M, np.broadcast_to(b, (s.size, n))[..., None])[..., 0]
-    return x @ np.asarray(sys.C, dtype=float)[i] + complex(sys.D[i, j])
+        h = np.broadcast_to(D.astype(complex), (s.size, *D.shape)).copy()
+    else:
+        M = s[:, None, None] * np.eye(n)[None, :, :] - A[None, :, :]
+        h = C @ np.linalg.solve(M, np.broadcast_to(B, (s.size, *B.shape))) + D
+    return h[:, 0, 0] if channel is not None else h
+
+
+def channel_response(sys: ct.StateSpace, out: str, inp: str, omega: np.ndarray) -> np.ndarray:
+    """One channel ``C_i (j omega I - A)^-1 B_j + D_ij`` of ``sys``, shape ``(n_omega,)``.
+
+    :func:`state_space_response` of the labelled channel at ``s = j omega``; ``omega`` in rad/s.
+    """
+    return state_space_response(sys, 1j * np.atleast_1d(np.asarray(omega, dtype=float)), (out, inp))
 
 
 def map_response(

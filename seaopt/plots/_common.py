@@ -1,4 +1,4 @@
-"""Shared helpers of the figures: lazy matplotlib, colours per load, saving."""
+"""Shared helpers of the figures: lazy matplotlib, magnitudes in dB, colours per load, saving."""
 
 from __future__ import annotations
 
@@ -10,12 +10,14 @@ import numpy as np
 
 from ..errors import SeaoptError
 from ..loop.model import Load
+from ..loop.sampled import db
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 
-__all__ = ["save"]
+__all__ = ["DESIGN_STYLES", "MAP_TITLES", "MAP_UNITS", "load_matplotlib", "magnitude_db",
+           "load_colours", "save"]
 
 #: line styles of successive designs in :func:`bode_family`
 DESIGN_STYLES = ("-", "--", ":", "-.")
@@ -31,12 +33,10 @@ MAP_TITLES = {
 #: unit of each map's magnitude (the reference of its dB)
 MAP_UNITS = {"H_ry": "N m/N m", "H_dy": "N m/N m", "H_ny": "N m/N m", "H_ru": "N m/N m",
              "H_qly": "N m/rad", "L": "-"}
-_TINY = 1e-300  # floor of magnitudes before log10 (an exact zero would warn)
+_TINY = 1e-300  # floor of magnitudes before the dB: an exact zero stays a finite point of the curve
 
 
-
-
-def _mpl() -> Any:
+def load_matplotlib() -> Any:
     """The ``matplotlib`` package with the submodules used here imported."""
     try:
         import matplotlib
@@ -52,14 +52,14 @@ def _mpl() -> Any:
     return matplotlib
 
 
-def _db(h: np.ndarray) -> np.ndarray:
-    return 20.0 * np.log10(np.maximum(np.abs(h), _TINY))
+def magnitude_db(h: np.ndarray) -> np.ndarray:
+    """``20 log10 |h|`` [dB] (:func:`seaopt.loop.sampled.db`) of ``|h|`` floored at 1e-300, so finite."""
+    return np.asarray(db(np.maximum(np.abs(h), _TINY)))
 
 
-
-def _load_colours(fig: Figure, axes: Any, loads: Sequence[Load]) -> list[Any]:
+def load_colours(fig: Figure, axes: Any, loads: Sequence[Load]) -> list[Any]:
     """One viridis colour per load (log ``I_l``) and a colour bar of ``I_l`` next to ``axes``."""
-    mpl = _mpl()
+    mpl = load_matplotlib()
     inertias = np.array([ld.I_l for ld in loads], dtype=float)
     lo, hi = float(inertias.min()), float(inertias.max())
     if not hi > lo:
@@ -74,7 +74,6 @@ def _load_colours(fig: Figure, axes: Any, loads: Sequence[Load]) -> list[Any]:
     cbar.set_ticks(ticks, labels=[f"{v:.3g}" for v in ticks])
     cbar.ax.yaxis.set_minor_locator(mpl.ticker.NullLocator())
     return [sm.to_rgba(v) for v in inertias]
-
 
 
 def save(fig: Figure, path: str | Path) -> Path:

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..loop.damping import DampingFit, kd_for_damping
 from ..loop.model import Actuator
-from ._common import _mpl
+from ._common import load_matplotlib
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -41,7 +41,7 @@ def damping_rule(nominal: Actuator, fit: DampingFit, points: int = 201) -> Figur
     >>> fig.axes[0].get_ylabel()
     '$K_d$ [s]'
     """
-    mpl = _mpl()
+    mpl = load_matplotlib()
     kp = np.linspace(fit.lo, fit.hi, points)
     exact = np.array([kd_for_damping(nominal, float(k), fit.zeta) for k in kp])
     fitted = np.asarray(fit(kp), dtype=float)

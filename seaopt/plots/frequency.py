@@ -12,13 +12,11 @@ from ..errors import ValidationError
 from ..loop.controller import Design
 from ..loop.model import Load
 from ..loop.responses import MAPS, LoopSpec, frequency_response
+from ._common import DESIGN_STYLES, MAP_TITLES, MAP_UNITS, load_colours, load_matplotlib, magnitude_db
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
-
-
-from ._common import DESIGN_STYLES, MAP_TITLES, MAP_UNITS, _db, _load_colours, _mpl
 
 __all__ = ["bode_family", "nyquist"]
 
@@ -116,12 +114,12 @@ def bode_family(
     >>> len(fig.axes[0].get_lines())
     4
     """
-    mpl = _mpl()
+    mpl = load_matplotlib()
     texts = _check_bode_args(name, designs, labels)
     w = np.geomspace(1.0, 1e4, 1000) if omega is None else np.asarray(omega, dtype=float)
     fig = mpl.figure.Figure(figsize=(8.0, 7.5 if phase else 5.5), layout="constrained")
     axes = list(fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))) if phase else [fig.add_subplot()]
-    colours = _load_colours(fig, axes, loads)
+    colours = load_colours(fig, axes, loads)
     specs = [spec] * len(designs) if isinstance(spec, LoopSpec) else list(spec)
     if len(specs) != len(designs):
         raise ValidationError(
@@ -142,7 +140,7 @@ def bode_family(
             handles.insert(2 * i + 1, mpl.lines.Line2D(
                 [], [], color="black", ls=ls, lw=1.2,
                 label="nominal ($P = P_n$)" + (f", {text}" if several else "")))
-    _inertia_arrow(axes[0], w, [_db(H) for H in responses], np.array([ld.I_l for ld in loads]))
+    _inertia_arrow(axes[0], w, [magnitude_db(H) for H in responses], np.array([ld.I_l for ld in loads]))
     _label_bode(axes, name, w)
     fig.legend(handles=handles, loc="outside lower center", ncols=2 if several else 1,
                fontsize="small", frameon=False)
@@ -163,7 +161,7 @@ def _label_bode(axes: Sequence[Axes], name: str, w: np.ndarray) -> None:
 
 
 def _bode_line(axes: Sequence[Axes], w: np.ndarray, h: np.ndarray, **style: Any) -> None:
-    axes[0].semilogx(w, _db(h), **style)
+    axes[0].semilogx(w, magnitude_db(h), **style)
     if len(axes) > 1:
         axes[1].semilogx(w, np.degrees(np.unwrap(np.angle(h))), **style)
 
@@ -236,13 +234,13 @@ def nyquist(
     >>> fig.axes[0].get_aspect()
     1.0
     """
-    mpl = _mpl()
+    mpl = load_matplotlib()
     if not radius > 1.0:
         raise ValidationError(f"`radius` must be > 1 (to show the unit circle), got {radius!r}")
     w = np.geomspace(1e-2, 1e6, 4000) if omega is None else np.asarray(omega, dtype=float)
     fig = mpl.figure.Figure(figsize=(7.5, 6.5), layout="constrained")
     ax = fig.add_subplot()
-    colours = _load_colours(fig, ax, loads)
+    colours = load_colours(fig, ax, loads)
     t = np.linspace(0.0, 2.0 * math.pi, 361)
     ax.plot(np.cos(t), np.sin(t), color="0.5", ls=":", lw=1.0, label="unit circle")
     ax.axhline(0.0, color="0.8", lw=0.6, zorder=0)

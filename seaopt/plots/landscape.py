@@ -7,65 +7,49 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..evaluate import REQUIREMENT_INFO
+from ..goals.requirements import Requirements
 from ..problem import TuningProblem
-from ..requirements import Requirements
 from ..tuning.guess import GridGuess, Landscape, grid_bounds, landscape
+from ._common import load_matplotlib
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from ..tuning.solve import TuneResult
-
-from ._common import _mpl
+    from ..tuning.result import TuneResult
 
 __all__ = ["objective_landscape", "requirement_label"]
 
 #: colours of the requirement boundaries in :func:`objective_landscape` (no red/green: markers)
 BOUNDARY_COLOURS = ("tab:blue", "tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:cyan",
                     "tab:olive", "tab:gray", "black")
-#: requirement key -> words used in legends
-_WORDS = {
-    "phase_margin_deg": "phase margin",
-    "delay_margin_s": "delay margin",
-    "bandwidth_min": "bandwidth",
-    "gain_margin_db": "gain margin |GM|",
-    "peak_ry_max_db": "peak |H_ry|",
-    "peak_dy_max_db": "peak |H_dy|",
-    "peak_ny_max_db": "peak |H_ny|",
-}
 
 
 def requirement_label(name: str, req: Requirements) -> str:
-    """Words for one requirement and its level, e.g. ``"delay margin ≥ 1.25 ms"``.
+    """Words for one goal and its level, e.g. ``"delay margin ≥ 1.25 ms"``.
 
     Parameters
     ----------
     name : str
-        A key of :meth:`Requirements.active`, or ``"stable"``.
+        A goal key of ``req``, or ``"stable"``.
     req : Requirements
-        The levels.
+        The goals.
 
     Examples
     --------
     >>> requirement_label("delay_margin_s", Requirements())
     'delay margin ≥ 1.25 ms'
     >>> requirement_label("effort_max_db", Requirements())
-    'effort ‖H_ru‖∞ (nominal loop) ≤ 15 dB'
+    'effort ||H_ru||_inf (effort_map nominal) ≤ 15 dB'
     """
     if name == "stable":
         return "closed-loop stability"
-    level = req.active()[name]
-    _, sense, unit, _ = REQUIREMENT_INFO[name]
-    op = "≥" if sense == "min" else "≤"
-    if name == "effort_max_db":
-        words = f"effort ‖H_ru‖∞ ({req.effort_map} loop)"
-    else:
-        words = _WORDS[name]
-    if unit == "s" and abs(level) < 1.0:
-        return f"{words} {op} {level * 1e3:g} ms"
-    return f"{words} {op} {level:g} {unit}"
+    goal = req.get(name)
+    op = "≥" if goal.sense == "min" else "≤"
+    words = goal.label + "".join(f" ({k} {v})" for k, v in goal.options().items())
+    if goal.unit == "s" and abs(goal.level) < 1.0:
+        return f"{words} {op} {goal.level * 1e3:g} ms"
+    return f"{words} {op} {goal.level:g} {goal.unit}"
 
 
 def _finite_field(z: np.ndarray) -> np.ndarray:
@@ -86,7 +70,7 @@ def _slack_fields(land: Landscape) -> dict[str, np.ndarray]:
 
 def _draw_objective(fig: Figure, ax: Axes, land: Landscape) -> None:
     """Filled contours of the objective on a log colour scale (inf masked)."""
-    mpl = _mpl()
+    mpl = load_matplotlib()
     obj = np.ma.masked_invalid(np.where(np.isfinite(land.objective), land.objective, np.nan))
     if obj.count() == 0:
         ax.text(0.5, 0.5, "objective undefined on the whole grid", transform=ax.transAxes,
@@ -107,7 +91,7 @@ def _draw_objective(fig: Figure, ax: Axes, land: Landscape) -> None:
 
 def _draw_boundaries(ax: Axes, land: Landscape, req: Requirements) -> list[Any]:
     """Slack = 0 contour of every requirement, the infeasible region greyed; legend handles."""
-    mpl = _mpl()
+    mpl = load_matplotlib()
     halo = [mpl.patheffects.withStroke(linewidth=4.0, foreground="white")]
     fields = _slack_fields(land)
     handles: list[Any] = []
@@ -208,7 +192,7 @@ def objective_landscape(
     >>> fig.axes[0].get_xlabel()
     'proportional gain $K_p$ [-]'
     """
-    mpl = _mpl()
+    mpl = load_matplotlib()
     land = landscape(problem, kd_of, *grid_bounds(problem, shape))
     fig = mpl.figure.Figure(figsize=(8.0, 7.0), layout="constrained")
     ax = fig.add_subplot()

@@ -10,13 +10,13 @@ import numpy as np
 from ..loop.model import Actuator
 from ..robust.interconnection import RobustSetup
 from ..robust.uncertainty import relative_error
+from ._common import DESIGN_STYLES, load_matplotlib
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from ..robust.mu_study import DesignMu, MuStudy
-
-from ._common import DESIGN_STYLES, _mpl
+    from ..robust.mu_analysis import DesignMu
+    from ..robust.mu_study import MuStudy
 
 __all__ = ["mu_curves", "uncertainty_cover", "mu_figures"]
 
@@ -27,7 +27,7 @@ def mu_curves(views: Sequence[DesignMu], *, multiplicative: bool = False) -> Fig
     Parameters
     ----------
     views : sequence of DesignMu
-        One per design (:func:`seaopt.robust.mu_study.analyse_design`), each its own colour.
+        One per design (:func:`seaopt.robust.mu_analysis.analyse_design`), each its own colour.
     multiplicative : bool
         Also draw the RS and RP mu of the multiplicative cover (dash-dotted, right panel).
 
@@ -37,7 +37,7 @@ def mu_curves(views: Sequence[DesignMu], *, multiplicative: bool = False) -> Fig
         Left axes: RS mu; middle: RP upper, lower and the worst sampled-load weighted
         deviation (dashed); right (if ``multiplicative``): the multiplicative cover's mu.
     """
-    mpl = _mpl()
+    mpl = load_matplotlib()
     n = 3 if multiplicative else 2
     fig = mpl.figure.Figure(figsize=(5.0 * n, 4.5), layout="constrained")
     axes = fig.subplots(1, n, sharex=True)
@@ -73,7 +73,7 @@ def uncertainty_cover(setup: RobustSetup, act: Actuator, omega: np.ndarray | Non
     matplotlib.figure.Figure
         One axes: ``n_loads`` thin coloured lines (log ``I_l``), ``|W|`` thick black.
     """
-    mpl = _mpl()
+    mpl = load_matplotlib()
     w = np.geomspace(1e-2, 1e5, 1500) if omega is None else np.asarray(omega, dtype=float)
     loads = setup.range.inertias(n_loads)
     delta = np.abs(relative_error(act, loads, w, setup.range.d_l))

@@ -13,7 +13,7 @@ from ..loop.controller import Design
 from ..loop.model import Load
 from ..loop.responses import LoopSpec, frequency_response
 from ..timedomain.simulate import SimulationResult
-from ._common import _db, _mpl
+from ._common import load_matplotlib, magnitude_db
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -40,7 +40,7 @@ def time_window(results: Mapping[str, SimulationResult], t0: float = 10.0, t1: f
         raise ValidationError(f"`results` must hold 1 to 8 runs, got {len(results)}")
     if not t0 < t1:
         raise ValidationError(f"the window needs t0 < t1, got {t0!r}, {t1!r}")
-    mpl = _mpl()
+    mpl = load_matplotlib()
     fig = mpl.figure.Figure(figsize=(8.0, 1.9 * len(results) + 0.8), layout="constrained")
     axes = np.atleast_1d(fig.subplots(len(results), 1, sharex=True, squeeze=False)[:, 0])
     for ax, (name, res) in zip(axes, results.items(), strict=True):
@@ -95,13 +95,13 @@ def frf_overlay(
         raise ValidationError("`omega` (> 0) and `H_est` must be 1-D arrays of the same size >= 2")
     if not delay_s >= 0.0:
         raise ValidationError(f"`delay_s` must be >= 0, got {delay_s!r}")
-    mpl = _mpl()
+    mpl = load_matplotlib()
     fig = mpl.figure.Figure(figsize=(8.0, 6.5), layout="constrained")
     ax_m, ax_p = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
     curves = [("theory $H_{ry}$, no delay", 0.0, "black", "-")]
     if delay_s > 0.0:
         curves.append((f"theory $H_{{ry}}$, delay {1e3 * delay_s:.3g} ms", delay_s, "tab:red", "--"))
-    ax_m.semilogx(w, _db(h), color="tab:blue", lw=0.0, marker=".", ms=3, label=label)
+    ax_m.semilogx(w, magnitude_db(h), color="tab:blue", lw=0.0, marker=".", ms=3, label=label)
     ax_p.semilogx(w, np.degrees(np.unwrap(np.angle(h))), color="tab:blue", lw=0.0, marker=".", ms=3)
     drawn = [(text, frequency_response(dataclasses.replace(spec, delay=T), "H_ry", design, w, load),
               colour, ls) for text, T, colour, ls in curves]
@@ -111,7 +111,7 @@ def frf_overlay(
             raise ValidationError(f"model {text!r} must have the shape of `omega`, got {h_model.shape}")
         drawn.append((text, h_model, ("tab:green", "tab:purple", "tab:orange")[i % 3], ":"))
     for text, th, colour, ls in drawn:
-        ax_m.semilogx(w, _db(th), color=colour, ls=ls, lw=1.3, label=text)
+        ax_m.semilogx(w, magnitude_db(th), color=colour, ls=ls, lw=1.3, label=text)
         ax_p.semilogx(w, np.degrees(np.unwrap(np.angle(th))), color=colour, ls=ls, lw=1.3)
     ax_m.set_ylabel("magnitude [dB] (N m/N m)")
     ax_p.set_ylabel("phase [deg]")

@@ -20,7 +20,9 @@ One call evaluates, on the report's plant:
 and writes ``report.md`` (tables + figures), ``results.json`` and the PNGs. The markdown
 after the tables is a sequence of sections (:data:`SECTIONS`), each a function
 ``(data, out, progress) -> Section`` returning its markdown, figures and JSON; a new section
-is one more function in that tuple (or in ``write_report(..., sections=...)``).
+is one more function in that tuple (or in ``write_report(..., sections=...)``). The data
+classes the sections share (:class:`~seaopt.report.data.ReportData`, ``Section``, ...) are in
+:mod:`seaopt.report.data`.
 """
 
 from __future__ import annotations
@@ -29,69 +31,34 @@ import dataclasses
 import json
 import math
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ..evaluate import Evaluation, evaluate, json_number, scenario_dict
-from ..loop.controller import NO_DOB, Design
+from ..evaluate import evaluate, json_number, scenario_dict
+from ..loop.controller import NO_DOB
 from ..loop.damping import kd_for_damping
 from ..loop.metrics import ScenarioMetrics, scenario_metrics
 from ..loop.model import log_spaced_loads, three_body_actuator
-from ..loop.responses import LoopSpec
 from ..problem import TuningProblem
 from ..references import PREVIOUS_DESIGN, REPORT_DESIGN, REPORT_KD_AT_KP3
-from ..tuning.solve import Tuner, TuneResult
+from ..tuning.solve import Tuner
+from .data import Controller, Figures, Progress, ReportData, Section, SectionBuilder, TimeDomainOptions
+from .markdown import fmt, md_table
 from .mu import mu_section
-from .sections import (
-    Figures,
-    Section,
-    SectionBuilder,
-    TimeDomainData,
-    TimeDomainOptions,
-    compute_time_domain,
-    fmt,
-    md_table,
-    time_domain_section,
-)
+from .sections import compute_time_domain, time_domain_section
 
-__all__ = ["CENTAURO_I_G", "ReportData", "robust_variant", "TimeDomainOptions", "TimeDomainData", "Section",
-           "SECTIONS",
-           "compute_report", "write_report"]
+if TYPE_CHECKING:
+    from ..robust.hinf import HinfDOBResult
+    from ..robust.hinf_synthesis import FullOrderResult
+
+__all__ = ["CENTAURO_I_G", "COMPARISON_LOADS", "SECTIONS", "robust_variant", "compute_report", "write_report",
+           "frequency_section", "metrics_table", "robustness_summary", "printed_vs_computed"]
 
 #: gear inertia of the CENTAURO medium joint, link-side [kg m^2] (shared/data/actuators.toml)
 CENTAURO_I_G = 0.07885
 #: the comparison loads: 7 log-spaced over 0.04..10 kg m^2 (the report's Figs. 8-11, 16-18)
 COMPARISON_LOADS = log_spaced_loads(0.04, 10.0, 7)
-
-Progress = Callable[[str], None]
-
-
-@dataclass(frozen=True)
-class Controller:
-    """A named controller: design and the loop structure it runs in (DOB or PD only)."""
-
-    label: str
-    design: Design
-    spec: LoopSpec
-
-
-@dataclass(frozen=True)
-class ReportData:
-    """Everything ``report.md`` and ``results.json`` show."""
-
-    problem: TuningProblem
-    tuned: TuneResult
-    tuned_robust: TuneResult
-    controllers: tuple[Controller, ...]
-    metrics: dict[str, tuple[ScenarioMetrics, ...]]
-    three_body: dict[str, tuple[ScenarioMetrics, ...]]
-    evaluations: dict[str, Evaluation]
-    hinf: Any
-    full_order: Any
-    timings: dict[str, float]
-    time_domain: TimeDomainData | None = None
 
 
 def robust_variant(problem: TuningProblem) -> TuningProblem:
@@ -159,13 +126,13 @@ def compute_report(
                       full, timings, td)
 
 
-def _hinf_baseline(problem: TuningProblem) -> Any:
+def _hinf_baseline(problem: TuningProblem) -> HinfDOBResult:
     from ..robust.hinf import hinf_dob_design
 
     return hinf_dob_design(problem.filt)
 
 
-def _full_order() -> Any:
+def _full_order() -> FullOrderResult:
     from ..robust.hinf_synthesis import full_order_synthesis
 
     return full_order_synthesis()
@@ -188,17 +155,17 @@ def metrics_table(data: ReportData, which: dict[str, tuple[ScenarioMetrics, ...]
 
 def robustness_summary(data: ReportData) -> str:
     """Per controller: worst margins on the lumped and on the three-body plant, and stability."""
-    req = data.problem.requirements
+    levels = data.problem.requirements.active()  # this table is about these two margins by name
+    pm_req, dm_req = levels.get("phase_margin_deg", 0.0), levels.get("delay_margin_s", 0.0)
     header = ["controller", "stable (lumped)", "stable (three-body)", "min PM lumped / 3-body [deg]",
-              "min DM lumped / 3-body [ms]", f"keeps PM >= {fmt(req.phase_margin_deg or 0.0)} and "
-              f"DM >= {fmt(1e3 * (req.delay_margin_s or 0.0))} ms on the three-body plant"]
+              "min DM lumped / 3-body [ms]", f"keeps PM >= {fmt(pm_req)} and "
+              f"DM >= {fmt(1e3 * dm_req)} ms on the three-body plant"]
     rows = []
     for c in data.controllers:
         a, b = data.metrics[c.label], data.three_body[c.label]
         pm = (min(m.phase_margin_deg for m in a), min(m.phase_margin_deg for m in b))
         dm = (min(m.delay_margin_s for m in a), min(m.delay_margin_s for m in b))
-        keeps = all(m.stable for m in b) and pm[1] >= (req.phase_margin_deg or 0.0) and \
-            dm[1] >= (req.delay_margin_s or 0.0)
+        keeps = all(m.stable for m in b) and pm[1] >= pm_req and dm[1] >= dm_req
         rows.append([c.label, all(m.stable for m in a), all(m.stable for m in b),
                      f"{fmt(pm[0])} / {fmt(pm[1])}", f"{fmt(1e3 * dm[0])} / {fmt(1e3 * dm[1])}", keeps])
     return md_table(header, rows)

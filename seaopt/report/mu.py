@@ -6,12 +6,14 @@
   mu-synthesis of the report's section 3.2 (:func:`seaopt.robust.dk_study.dk_study`);
 - :func:`mu_section` - the same study as a section of ``seaopt report`` (it reuses the
   report's tunings instead of tuning again).
+
+The studies return data only; their figures are :func:`seaopt.plots.mu.mu_figures` and
+:func:`seaopt.plots.dk.dk_figures` (matplotlib, imported when the figures are made).
 """
 
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -19,14 +21,13 @@ from ..errors import SeaoptError
 from ..evaluate import json_ready
 from ..loop.controller import Design
 from ..problem import TuningProblem
-from .sections import Figures, Section
+from .data import Figures, Progress, ReportData, Section
 
-if TYPE_CHECKING:  # report imports this module's section; the type is only named here
-    from .build import ReportData
+if TYPE_CHECKING:  # the studies are imported when they run; only their types are named here
+    from ..robust.mu_lti import ControllerMu
+    from ..robust.mu_study import MuStudy
 
 __all__ = ["write_mu", "mu_section"]
-
-Progress = Callable[[str], None]
 
 _CAPTIONS = {
     "mu": "Robust-stability and robust-performance mu (upper and lower bounds) over frequency",
@@ -43,7 +44,8 @@ def _study(problem: TuningProblem, tuned: tuple[Design, Design] | None, synthesi
 
     ``tuned``: the already tuned ``(optimum, robust)`` designs, else the study tunes them.
     """
-    from ..robust.mu_study import mu_figures, mu_study
+    from ..plots.mu import mu_figures
+    from ..robust.mu_study import mu_study
 
     progress("mu-analysis of four designs and the mu NLP ...")
     study = mu_study(problem, tuned=tuned)
@@ -70,7 +72,7 @@ def _study(problem: TuningProblem, tuned: tuple[Design, Design] | None, synthesi
     return md, json_ready(data), figures
 
 
-def _controller_row(view: Any, study: Any) -> str:
+def _controller_row(view: ControllerMu, study: MuStudy) -> str:
     """The D-K controller's mu and scenario peaks beside the PD + DOB designs of ``study``."""
     lines = ["Same uncertainty model and error weight W_e as the table above. The PD + DOB rows measure "
              "the deviation from their own nominal tracking, the mu controller's from the report's PD "

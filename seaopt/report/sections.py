@@ -1,8 +1,8 @@
-"""Sections of ``report.md`` after its tables, and the time-domain section (report section VI).
+"""The time-domain section of ``report.md`` (report section VI) and the simulations behind it.
 
-- :class:`Section` - one part: markdown, the figures it embeds and its share of
-  ``results.json``; a section builder is ``(data, out, progress) -> Section``
-  (:data:`seaopt.report.build.SECTIONS` lists them in order);
+A section is a :class:`~seaopt.report.data.Section` built by ``(data, out, progress) -> Section``
+(:data:`seaopt.report.build.SECTIONS` lists them in order); this one is
+
 - :func:`compute_time_domain` - the simulations behind the time-domain section: the chirp of
   the report's Fig. 14 for its four controllers (kept as time windows, not 800,000-sample
   runs), their H1 estimates, reference and disturbance steps, the FRF offset
@@ -14,19 +14,12 @@
 from __future__ import annotations
 
 import dataclasses
-import math
-from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
-
-import numpy as np
 
 from ..evaluate import json_ready
 from ..problem import TuningProblem
-from ..timedomain.delay_study import DelayStudy, delay_study
+from ..timedomain.delay_study import delay_study
 from ..timedomain.experiments import (
-    FrfOffset,
     chirp_experiment,
     comparison_designs,
     frf_estimate,
@@ -36,114 +29,12 @@ from ..timedomain.experiments import (
     window,
 )
 from ..timedomain.sampled_loop import discrete_loop
-from ..timedomain.signals import StepMetrics
-from ..timedomain.simulate import SimulationResult, SimulationSpec
-from ..tuning.solve import Tuner, TuneResult
+from ..tuning.result import TuneResult
+from ..tuning.solve import Tuner
+from .data import Figures, Progress, ReportData, Section, TimeDomainData, TimeDomainOptions
+from .markdown import md_table
 
-if TYPE_CHECKING:  # report imports this module; the type is only named here
-    from .build import ReportData
-
-__all__ = ["Section", "SectionBuilder", "Figures", "fmt", "md_table", "TimeDomainOptions", "TimeDomainData",
-           "compute_time_domain", "time_domain_section"]
-
-Progress = Callable[[str], None]
-
-
-def fmt(x: float, digits: int = 4) -> str:
-    """A table cell: ``digits`` significant digits, "-" for nan, "yes"/"**no**" for booleans."""
-    if isinstance(x, bool):
-        return "yes" if x else "**no**"
-    if math.isnan(x):
-        return "-"
-    if math.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    return f"{x:.{digits}g}"
-
-
-def md_table(header: list[str], rows: list[list[Any]]) -> str:
-    """A markdown table; non-string cells through :func:`fmt`."""
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(c if isinstance(c, str) else fmt(c) for c in row) + " |" for row in rows]
-    return "\n".join(lines)
-
-
-@dataclass(frozen=True)
-class Section:
-    """One part of ``report.md`` after the tables: markdown, the figures it embeds, its JSON."""
-
-    markdown: str
-    figures: tuple[tuple[str, str], ...] = ()
-    results: dict[str, Any] = field(default_factory=dict)
-
-
-SectionBuilder = Callable[["ReportData", Path, Progress], Section]
-
-
-class Figures:
-    """Saves figures into ``out`` and remembers ``(file name, caption)``."""
-
-    def __init__(self, out: Path) -> None:
-        self.out = out
-        self.items: list[tuple[str, str]] = []
-
-    def save(self, fig: Any, name: str, caption: str) -> None:
-        """Write ``fig`` as ``out/name`` and list it under ``caption``."""
-        from .. import plots
-
-        plots.save(fig, self.out / name)
-        self.items.append((name, caption))
-
-    def markdown(self) -> list[str]:
-        """Markdown lines embedding every saved figure under its caption."""
-        lines: list[str] = []
-        for name, caption in self.items:
-            lines += [f"### {caption}", "", f"![{caption}]({name})", ""]
-        return lines
-
-
-@dataclass(frozen=True, kw_only=True)
-class TimeDomainOptions:
-    """Sizes of the time-domain section.
-
-    Parameters
-    ----------
-    spec : SimulationSpec
-        The simulated loop (default: 4 kHz, Tustin, Coulomb friction, the report's noise).
-    chirp_duration : float
-        Length of every chirp [s] (report: 200 s, 800,000 samples, ~0.5 s each).
-    step_duration : float
-        Length of each step run [s].
-    window : (float, float)
-        Time window of the Fig. 14 analogue [s] (report: 10 ... 10.5 s, ~10 Hz).
-    offset_duration : float
-        Length of the linear, noise-free chirp of the FRF-offset analysis [s]; its estimate
-        needs the full sweep (a 20 s sweep leaves ~0.5 dB of estimation error at 80-190 Hz,
-        200 s ~0.01 dB) and costs ~0.5 s.
-    hold_only : bool
-        Tune the delay study's "hold only" design too (one more tuning).
-    seed : int
-        Noise seed of every run.
-    """
-
-    spec: SimulationSpec = field(default_factory=SimulationSpec)
-    chirp_duration: float = 200.0
-    step_duration: float = 2.0
-    window: tuple[float, float] = (10.0, 10.5)
-    offset_duration: float = 200.0
-    hold_only: bool = True
-    seed: int = 0
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
-class TimeDomainData:
-    """What the time-domain section shows (windows of the runs, not the 800,000-sample runs)."""
-
-    options: TimeDomainOptions
-    windows: dict[str, SimulationResult]
-    frf: dict[str, tuple[np.ndarray, np.ndarray]]
-    steps: dict[str, tuple[StepMetrics, StepMetrics]]
-    offset: FrfOffset
-    study: DelayStudy
+__all__ = ["compute_time_domain", "time_domain_section"]
 
 
 def compute_time_domain(

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 from ..check import CrossCheck
-from ..evaluate import REQUIREMENT_INFO, Evaluation
-from ..tuning.solve import TuneResult
+from ..evaluate import Evaluation
+from ..tuning.result import TuneResult
 
 __all__ = ["format_table", "evaluation_text", "check_text", "comparison_text", "tune_text"]
 
@@ -56,7 +57,7 @@ def evaluation_text(ev: Evaluation) -> str:
     reqs = format_table(
         ["requirement", "limit", "worst value", "slack", "unit", "holds"],
         [
-            [_label(r.name), f"{'>=' if r.sense == 'min' else '<='} {_fmt(r.limit)}", r.value, r.slack,
+            [_label(r), f"{'>=' if r.sense == 'min' else '<='} {_fmt(r.limit)}", r.value, r.slack,
              r.unit, r.holds]
             for r in ev.requirements
         ],
@@ -118,5 +119,5 @@ def tune_text(result: TuneResult, comparison: Sequence[tuple[str, Evaluation]]) 
     return "\n\n".join(parts)
 
 
-def _label(name: str) -> str:
-    return "closed-loop stability" if name == "stable" else REQUIREMENT_INFO[name][3]
+def _label(check: Any) -> str:
+    return check.label or check.name

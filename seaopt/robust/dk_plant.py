@@ -74,7 +74,7 @@ class DKWeights:
         Error weight ``W_e = we (s / (s + we_low)) (we_high / (s + we_high))``: in-band gain [-] (the inverse
         of the allowed tracking error relative to the reference) between ``we_low`` and ``we_high``
         [rad/s]. It vanishes at DC on purpose: a free load cannot hold a steady torque (``P(0) = 0``,
-        formulation.md section 1), so no controller meets a DC error bound on every load, and the
+        docs/formulation.md section 1), so no controller meets a DC error bound on every load, and the
         multiplicative cover has ``|W_I(0)| >= 1``.
     wu : float
         Effort weight ``W_u`` [-], > 0 (constant; SB10AD needs it, see the module docstring).

@@ -34,7 +34,8 @@ from ..loop.controller import BUTTERWORTH2, NO_DOB, Design
 from ..loop.metrics import MetricGrid, margins
 from ..loop.model import Load, SEAParams, loaded_plant, log_spaced_loads, lumped_actuator
 from ..loop.responses import LoopSpec, frequency_response
-from ..loop.systems import realise
+from ..loop.sampled import db
+from ..loop.systems import realise, state_space_response
 from ..problem import TuningProblem
 from ..references import PREVIOUS_DESIGN
 from ..timedomain.discretize import DEFAULT_TS, controller_response
@@ -42,7 +43,6 @@ from ..timedomain.signals import step, time_grid
 from ..timedomain.simulate import ControllerStateSpace, SimulationSpec, simulate
 from .dk import DKResult
 from .dk_plant import DKWeights, Uncertainty, sea_dk
-from .hinf_synthesis import _freqresp
 
 __all__ = ["ScenarioCheck", "DiscreteCheck", "SimulationCheck", "DKStudy", "dk_study", "controller_channels",
            "discrete_controller"]
@@ -204,7 +204,7 @@ def _closed_loop_a(P: ct.StateSpace, K: ct.StateSpace) -> np.ndarray:
 
 def controller_channels(K: ct.StateSpace, omega: np.ndarray) -> np.ndarray:
     """``K_r = u / r`` and ``K_y = u / y_m`` at ``j omega`` [rad/s], shape ``(2, n_omega)``."""
-    return _freqresp(K, 1j * np.asarray(omega, dtype=float))[:, 0, :].T
+    return state_space_response(K, 1j * np.asarray(omega, dtype=float))[:, 0, :].T
 
 
 def _scenario(plant: SEAParams, K: ct.StateSpace, load: Load | None, delay: float) -> ScenarioCheck:
@@ -212,18 +212,18 @@ def _scenario(plant: SEAParams, K: ct.StateSpace, load: Load | None, delay: floa
     abscissa = float(np.max(np.linalg.eigvals(_closed_loop_a(P, K)).real))
 
     def loop(w: np.ndarray) -> np.ndarray:
-        return -controller_channels(K, w)[1] * _freqresp(P, 1j * w)[:, 0, 0]
+        return -controller_channels(K, w)[1] * state_space_response(P, 1j * w)[:, 0, 0]
 
     cross, _ = margins(loop, MetricGrid(omega_min=1e-2, omega_max=1e6, per_decade=100).omega())
     worst = min(cross, key=lambda c: c.dm_s, default=None)
     kr, ky = controller_channels(K, _OMEGA)
-    effort = np.abs(kr / (1.0 - ky * _freqresp(P, 1j * _OMEGA)[:, 0, 0]))
+    effort = np.abs(kr / (1.0 - ky * state_space_response(P, 1j * _OMEGA)[:, 0, 0]))
     dm = math.inf if worst is None else worst.dm_s
     return ScenarioCheck(
         I_l=math.nan if load is None else load.I_l, spectral_abscissa=abscissa, delay_margin_s=dm,
         phase_margin_deg=min((c.pm_deg for c in cross), default=math.inf),
         crossover=math.nan if worst is None else worst.omega, stable=bool(abscissa < 0.0 and dm > delay),
-        effort_peak_db=float(20 * np.log10(effort.max())))
+        effort_peak_db=float(db(effort.max())))
 
 
 def _design_curves(plant: SEAParams, designs: dict[str, Design | None], omega: np.ndarray,
@@ -316,12 +316,8 @@ def _curves(plant: SEAParams, K: ct.StateSpace, smallest: Load, optimum: Design 
     kr, ky = controller_channels(K, _OMEGA)
     curves["K:mu"] = np.vstack([kr, ky])
     for key, load in (("u/r:mu", None), ("u/r:mu:smallest load", smallest)):
-        curves[key] = kr / (1.0 - ky * _freqresp(_plant_ss(plant, load), 1j * _OMEGA)[:, 0, 0])
+        curves[key] = kr / (1.0 - ky * state_space_response(_plant_ss(plant, load), 1j * _OMEGA)[:, 0, 0])
     return curves
-
-
-def _db(x: complex | float) -> float:
-    return float(20.0 * np.log10(np.abs(x)))
 
 
 def dk_study(
@@ -379,9 +375,9 @@ def dk_study(
     return DKStudy(dk=dk, weights=weights, loop_delay_s=weights.delay_s, Ts=Ts, scenarios=scen,
                    robust=all(c.stable for c in scen), controller_order=K.nstates,
                    fastest_pole_rad_s=float(np.max(np.abs(poles))) if poles.size else 0.0,
-                   nyquist_rad_s=math.pi / Ts, k_y_peak_rad_s=float(_OMEGA[i]), k_y_peak_db=_db(ky[i]),
-                   k_y_nyquist_db=_db(controller_channels(K, np.array([math.pi / Ts]))[1, 0]),
-                   effort_peaks_db={n: _db(np.max(np.abs(curves[f"u/r:{n}"]))) for n in names},
+                   nyquist_rad_s=math.pi / Ts, k_y_peak_rad_s=float(_OMEGA[i]), k_y_peak_db=float(db(ky[i])),
+                   k_y_nyquist_db=float(db(controller_channels(K, np.array([math.pi / Ts]))[1, 0])),
+                   effort_peaks_db={n: float(db(np.max(np.abs(curves[f"u/r:{n}"])))) for n in names},
                    discretisation_lag_s=lag,
                    discrete=tuple(discrete),
                    simulations=_simulations(plant, K, Ts, sample[0], torque_limit, sim_duration_s),

@@ -4,8 +4,9 @@ Full-order synthesis, and why it is not the DOB problem
     The DOB's ``1 - Q`` and ``Q`` are the sensitivity ``S = 1/(1 + G K)`` and complementary sensitivity
     ``T = G K/(1 + G K)`` of a loop with loop gain ``G K = Q/(1 - Q)``, whose integrator (``1 - Q(0) = 0``)
     is what makes a unit plant degenerate. The generalised plant here uses
-    ``G = omega_g^2 / ((s + eps)(s + omega_g))``: an almost integrator (formulation.md section 7: no poles on
-    the imaginary axis) with relative degree 2, so that the implied ``Q = T`` has relative degree >= 2 and
+    ``G = omega_g^2 / ((s + eps)(s + omega_g))``: an almost integrator (docs/formulation.md section 7: no
+    poles on the imaginary axis) with relative degree 2, so that the implied ``Q = T`` has relative
+    degree >= 2 and
     ``Q P_n^-1`` stays proper. For a stable minimum-phase ``G`` the achievable ``T`` are exactly the stable
     transfer functions of relative degree >= 2 (Youla), so ``G`` matters only through the small control
     weight ``W_2`` that SB10AD needs (``D12`` must have full column rank; ``W_T G`` is strictly proper),
@@ -41,15 +42,15 @@ from ..errors import SeaoptError
 from ..loop.controller import BUTTERWORTH2, QFilter
 from ..loop.metrics import MetricGrid
 from ..loop.poly import Coeffs, polymul, polyval
-from .hinf import (
+from ..loop.systems import state_space_response
+from .mixed_sensitivity import (
     OMEGA_SCALE,
     REPORT_WEIGHTS,
     MixedSensitivityWeights,
-    _check_positive,
-    _local_peaks,
-    _scaled_tf,
     branch_responses,
+    check_positive_finite,
 )
+from .norms import local_peaks, rescale, scaled_tf, verified_norm
 
 __all__ = ["SynthesisPlant", "FullOrderResult", "fixed_structure_cost", "full_order_synthesis",
            "synthesise"]
@@ -78,10 +79,10 @@ class SynthesisPlant:
     omega_scale: float = OMEGA_SCALE
 
     def __post_init__(self) -> None:
-        _check_positive("plant.omega_g", self.omega_g, "rad/s")
-        _check_positive("plant.eps", self.eps, "rad/s")
-        _check_positive("plant.w2", self.w2, "-")
-        _check_positive("plant.omega_scale", self.omega_scale, "rad/s")
+        check_positive_finite("plant.omega_g", self.omega_g, "rad/s")
+        check_positive_finite("plant.eps", self.eps, "rad/s")
+        check_positive_finite("plant.w2", self.w2, "-")
+        check_positive_finite("plant.omega_scale", self.omega_scale, "rad/s")
 
     def num(self) -> Coeffs:
         """Numerator of ``G``."""
@@ -113,7 +114,7 @@ def fixed_structure_cost(
         ``G`` and ``W_2`` (default :class:`SynthesisPlant`).
     """
     plant = plant or SynthesisPlant()
-    _check_positive("wc", wc, "rad/s")
+    check_positive_finite("wc", wc, "rad/s")
 
     def column(w: np.ndarray) -> np.ndarray:
         wtq, wss = branch_responses(wc, filt, w, weights)
@@ -121,17 +122,17 @@ def fixed_structure_cost(
         ks = polyval(filt.num(wc), s) / polyval(filt.den(wc), s) * polyval(plant.den(), s) / plant.num()[0]
         return np.sqrt(np.abs(wtq) ** 2 + np.abs(wss) ** 2 + np.abs(plant.w2 * ks) ** 2)
 
-    return _local_peaks(column, MetricGrid().omega())[0][0]
+    return local_peaks(column, MetricGrid().omega())[0][0]
 
 
 def _synthesis_systems(plant: SynthesisPlant,
                        weights: MixedSensitivityWeights) -> tuple[ct.StateSpace, ...]:
     """``G, W_1 = W_S, W_2, W_3 = W_T`` in the normalised frequency ``s / plant.omega_scale``."""
     w0 = plant.omega_scale
-    return (ct.ss(_scaled_tf(plant.num(), plant.den(), w0)),
-            ct.ss(_scaled_tf(weights.ws_num(), weights.ws_den(), w0)),
+    return (ct.ss(scaled_tf(plant.num(), plant.den(), w0)),
+            ct.ss(scaled_tf(weights.ws_num(), weights.ws_den(), w0)),
             ct.ss([], [], [], [[plant.w2]]),
-            ct.ss(_scaled_tf(weights.wt_num(), weights.wt_den(), w0)))
+            ct.ss(scaled_tf(weights.wt_num(), weights.wt_den(), w0)))
 
 
 def _augw(*systems: ct.StateSpace) -> ct.StateSpace:
@@ -139,30 +140,6 @@ def _augw(*systems: ct.StateSpace) -> ct.StateSpace:
         # python-control's augw calls its own deprecated connect(); nothing for the caller to change
         warnings.filterwarnings("ignore", message=".*connect", category=FutureWarning)
         return ct.augw(*systems)
-
-
-def _freqresp(sys: ct.StateSpace, s: np.ndarray) -> np.ndarray:
-    """Frequency response at the complex points ``s``, shape ``(n_s, n_outputs, n_inputs)``."""
-    A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
-    if A.shape[0] == 0:
-        return np.broadcast_to(D.astype(complex), (len(s), *D.shape)).copy()
-    x = np.linalg.solve(s[:, None, None] * np.eye(A.shape[0]) - A, np.broadcast_to(B, (len(s), *B.shape)))
-    return C @ x + D
-
-
-def _verified_norm(sys: ct.StateSpace) -> float:
-    """H-infinity norm by a dense grid through the pole frequencies, refined; inf when unstable."""
-    poles = np.linalg.eigvals(np.asarray(sys.A, dtype=float)) if sys.nstates else np.zeros(0)
-    if poles.size and np.max(poles.real) >= 0.0:
-        return math.inf
-    mags = np.abs(poles[np.abs(poles) > 0.0])
-    lo, hi = (1e-4 * mags.min(), 1e4 * mags.max()) if mags.size else (1e-4, 1e4)
-    omega = np.unique(np.concatenate([np.geomspace(lo, hi, int(100 * math.log10(hi / lo)) + 1), mags]))
-
-    def gain(w: np.ndarray) -> np.ndarray:
-        return np.linalg.norm(_freqresp(sys, 1j * w), ord=2, axis=(1, 2))
-
-    return max(_local_peaks(gain, omega)[0][0], float(np.linalg.norm(np.asarray(sys.D), 2)))
 
 
 def synthesise(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float, *,
@@ -195,7 +172,7 @@ def synthesise(P: ct.StateSpace, nmeas: int, ncon: int, gamma: float, *,
     --------
     >>> P = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]], [[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
     >>> K, cl = synthesise(P, 1, 1, 2.0)
-    >>> bool(_verified_norm(cl) <= 2.0)
+    >>> bool(verified_norm(cl) <= 2.0)
     True
     """
     from slycot import sb10ad
@@ -214,7 +191,7 @@ def _bisect_gamma(P: ct.StateSpace, rtol: float, gamma_max: float) -> tuple[Any,
         got = synthesise(P, 1, 1, gamma)
         if got is None:
             return None
-        norm = _verified_norm(got[1])
+        norm = verified_norm(got[1])
         return (*got, norm) if norm <= gamma * (1.0 + rtol) else None
 
     hi, steps = min(1.0, gamma_max), 1
@@ -235,17 +212,12 @@ def _bisect_gamma(P: ct.StateSpace, rtol: float, gamma_max: float) -> tuple[Any,
     return hi, lo, best[0], best[1], best[2], steps
 
 
-def _rescale(sys: ct.StateSpace, omega_scale: float) -> ct.StateSpace:
-    """A system of ``s / omega_scale`` as a system of ``s``."""
-    return ct.ss(omega_scale * sys.A, omega_scale * sys.B, sys.C, sys.D)
-
-
 def _relative_degree(sys: ct.StateSpace) -> int:
     """Relative degree from the high-frequency slope, three decades above the fastest pole."""
     if np.any(np.asarray(sys.D) != 0.0) or sys.nstates == 0:
         return 0
     rho = float(np.max(np.abs(np.linalg.eigvals(np.asarray(sys.A, dtype=float)))))
-    h = np.abs(_freqresp(sys, 1j * rho * np.array([1e3, 1e4]))[:, 0, 0])
+    h = np.abs(state_space_response(sys, 1j * rho * np.array([1e3, 1e4]))[:, 0, 0])
     return int(round(math.log10(h[0] / h[1])))
 
 
@@ -259,7 +231,7 @@ def _run_mixsyn(systems: tuple[ct.StateSpace, ...]) -> tuple[float, float]:
             _, cl, (gamma, _) = ct.mixsyn(*systems)
         except (SlycotError, ValueError, np.linalg.LinAlgError):
             return math.nan, math.nan
-    return float(gamma), _verified_norm(cl)
+    return float(gamma), verified_norm(cl)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -349,8 +321,8 @@ def full_order_synthesis(
         On a bad argument.
     """
     plant = plant or SynthesisPlant()
-    _check_positive("rtol", rtol, "-")
-    _check_positive("gamma_max", gamma_max, "-")
+    check_positive_finite("rtol", rtol, "-")
+    check_positive_finite("gamma_max", gamma_max, "-")
     try:
         import slycot  # noqa: F401
     except ImportError as err:
@@ -362,9 +334,9 @@ def full_order_synthesis(
     mix = _run_mixsyn(systems) if run_mixsyn else (math.nan, math.nan)
     return FullOrderResult(
         gamma=norm, gamma_synthesis=hi, gamma_lower=lo, bisection_steps=steps,
-        controller=_rescale(K, plant.omega_scale), controller_order=K.nstates,
-        q=_rescale(q, plant.omega_scale), q_order=q.nstates,
-        q_dc_gain=float(np.real(_freqresp(q, np.zeros(1, dtype=complex))[0, 0, 0])),
+        controller=rescale(K, plant.omega_scale), controller_order=K.nstates,
+        q=rescale(q, plant.omega_scale), q_order=q.nstates,
+        q_dc_gain=float(np.real(state_space_response(q, np.zeros(1, dtype=complex))[0, 0, 0])),
         q_relative_degree=_relative_degree(q), mixsyn_gamma=mix[0], mixsyn_norm=mix[1],
         plant=plant, weights=weights,
     )

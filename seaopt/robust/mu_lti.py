@@ -1,6 +1,6 @@
 """mu and scenario views of any LTI controller ``u = K_1 r + K_2 y`` (e.g. a D-K design, issue 7).
 
-The PD + DOB designs are analysed by :func:`seaopt.robust.mu_study.analyse_design`; a general
+The PD + DOB designs are analysed by :func:`seaopt.robust.mu_analysis.analyse_design`; a general
 controller is given as a python-control system and enters the robust-performance ``M``
 through its frequency response (:func:`seaopt.robust.interconnection.controller_rp_matrix`), and
 closed-loop stability per load comes from the poles of the state-space interconnection.
@@ -17,12 +17,13 @@ from typing import Any
 import numpy as np
 
 from ..loop.responses import frequency_response
+from ..loop.sampled import split_origin
 from ..problem import TuningProblem
 from ..references import PREVIOUS_DESIGN
 from .interconnection import RobustSetup, controller_rp_matrix
 from .mu import mu_bounds
+from .mu_analysis import N_SCENARIO_LOADS
 from .mu_nlp import analysis_grid
-from .mu_study import N_SCENARIO_LOADS
 
 __all__ = ["ControllerMu", "analyse_controller"]
 
@@ -83,9 +84,8 @@ def _closed_loop_abscissa(plant: Any, K: Any) -> float:
     by, dy = Bk[:, 1:2], float(Dk[0, 1])
     A = np.block([[Ap + dy * Bp @ Cp, Bp @ Ck], [by @ Cp, Ak]])
     eig = np.linalg.eigvals(A)
-    scale = max(1.0, float(np.max(np.abs(eig))))
-    near_origin = np.abs(eig) < 1e-9 * scale
-    rest = eig[~near_origin] if np.count_nonzero(near_origin) == 1 else eig
+    n_origin, rest = split_origin(eig)
+    rest = rest if n_origin == 1 else eig  # only one origin pole is explained
     return float(np.max(rest.real)) if rest.size else -math.inf
 
 

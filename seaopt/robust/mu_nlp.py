@@ -35,15 +35,17 @@ from typing import Any, Literal
 import casadi as ca
 import numpy as np
 
+from ..goals.requirements import Requirements
 from ..loop.controller import Design
 from ..loop.cx import Cx
 from ..loop.damping import DampingFit, fit_damping_rule
 from ..loop.responses import LoopSpec, build_factors, cx_polyval
 from ..problem import TuningProblem
 from ..tuning.guess import GridPoint
-from ..tuning.nlp import EFFORT_INFEASIBLE, TuningNLP
+from ..tuning.nlp import TuningNLP
 from ..tuning.nlp_extension import Extension
 from ..tuning.solve import Tuner, backed_off
+from ..tuning.status import EFFORT_INFEASIBLE
 from .interconnection import RobustSetup, own_reference, pd_dob_controller, rp_entries
 from .mu import mu_bounds
 
@@ -71,9 +73,8 @@ def without_requirements(problem: TuningProblem) -> TuningProblem:
 
     Its tuning NLP keeps only what eq. 14 and the crossover variables need.
     """
-    off: dict[str, Any] = dict.fromkeys(problem.requirements.active())
-    req = dataclasses.replace(problem.requirements, **off)
-    return dataclasses.replace(problem, requirements=req, loads=(problem.objective.design_load,))
+    return dataclasses.replace(problem, requirements=Requirements.of(()),
+                               loads=(problem.objective.design_load,))
 
 
 def _ratio(s: Cx) -> Any:

@@ -4,7 +4,7 @@ Two descriptions of the same family ``P(I_l)``, ``I_l in [lo, hi]``:
 
 Complex multiplicative cover (used by the mu-analysis)
     ``P(I_l) = P_n (1 + W Delta)``, ``|Delta(j omega)| <= 1``: the load seen as a
-    relative plant perturbation ``delta = P / P_n - 1`` (formulation.md section 1),
+    relative plant perturbation ``delta = P / P_n - 1`` (docs/formulation.md section 1),
     covered by a stable, minimum-phase rational weight with
     ``|W(j omega)| >= max_{I_l} |delta(j omega, I_l)|`` on a dense grid. Centred at
     ``P_n`` (load locked) because the DOB and the feedforward are built on ``P_n``:
@@ -13,7 +13,7 @@ Complex multiplicative cover (used by the mu-analysis)
 
     *Why the weight equals 1 at DC.* For a free load ``delta(0) = -1`` for every
     inertia (``P(0) = 0``): the load's zero at the origin that cancels the DOB
-    integrator (formulation.md section 3). Any cover therefore has ``|W(0)| >= 1``,
+    integrator (docs/formulation.md section 3). Any cover therefore has ``|W(0)| >= 1``,
     and ``|W(0)| > 1`` would make ``mu_RS(0) = |W(0) T_n(0)| > 1`` for *every*
     controller (``T_n(0) = 1``). So the safety factor applies everywhere except where
     the envelope is within the factor of 1 from below; there the weight is held at
@@ -103,7 +103,7 @@ class LoadRange:
         return np.geomspace(self.lo, self.hi, num)
 
 
-#: The report's scenario range (formulation.md section 1).
+#: The report's scenario range (docs/formulation.md section 1).
 DEFAULT_RANGE = LoadRange()
 
 

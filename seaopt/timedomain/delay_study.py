@@ -40,11 +40,13 @@ from typing import Any
 import numpy as np
 
 from ..evaluate import json_number
+from ..goals.requirements import Requirements
 from ..loop.controller import Design
 from ..loop.metrics import scenario_metrics
+from ..loop.sampled import first_crossings
 from ..problem import TuningProblem
-from ..requirements import Requirements
-from ..tuning.solve import Tuner, TuneResult
+from ..tuning.result import TuneResult
+from ..tuning.solve import Tuner
 from .experiments import (
     chirp_experiment,
     frf_coherence,
@@ -147,13 +149,7 @@ def _h1_shape(omega: np.ndarray, H: np.ndarray) -> tuple[float, float, float]:
     """Bandwidth [rad/s], peak [dB] and its frequency [rad/s] of an estimate (see DesignOutcome)."""
     mag = np.abs(H)
     i = int(np.argmax(mag))
-    below = np.flatnonzero(mag < mag[0] / math.sqrt(2.0))
-    if below.size == 0 or below[0] == 0:
-        return math.nan, 20.0 * math.log10(mag[i]), float(omega[i])
-    k = below[0]  # interpolate the crossing in log |H| over log omega between k - 1 and k
-    g = np.log(mag[k - 1 : k + 1] / (mag[0] / math.sqrt(2.0)))
-    x = np.log(omega[k - 1 : k + 1])
-    w_b = float(np.exp(x[0] - g[0] * (x[1] - x[0]) / (g[1] - g[0])))
+    w_b = float(first_crossings(omega, mag, mag[0] / math.sqrt(2.0)))
     return w_b, 20.0 * math.log10(mag[i]), float(omega[i])
 
 
@@ -178,10 +174,10 @@ def _checks(
     }
     out = [Check(name="stable", sense="min", limit=1.0, value=float(all(m.stable for m in disc)), unit="-",
                  source="sampled loop, eigenvalues")]
-    for name, limit in req.active().items():
-        value, unit, source = values[name]
-        sense = "max" if name.endswith("_max_db") else "min"
-        out.append(Check(name=name, sense=sense, limit=limit, value=float(value), unit=unit, source=source))
+    for goal in req:  # the sense is the goal's; this study only supplies its own measurement routes
+        value, unit, source = values.get(goal.key, (math.nan, goal.unit, "not measured in the sampled loop"))
+        out.append(Check(name=goal.key, sense=goal.sense, limit=goal.level, value=float(value), unit=unit,
+                         source=source))
     return tuple(out)
 
 
@@ -292,8 +288,8 @@ class DelayStudy:
 
 def _variant(problem: TuningProblem, delay_s: float, effort_db: float | None) -> TuningProblem:
     req = problem.requirements
-    if effort_db is not None and req.effort_max_db is not None:
-        req = dataclasses.replace(req, effort_max_db=effort_db)
+    if effort_db is not None and "effort_max_db" in req.active():
+        req = req.replace(effort_max_db=effort_db)
     return dataclasses.replace(problem, name=f"{problem.name}_T{1e6 * delay_s:.1f}us", loop_delay_s=delay_s,
                                requirements=req)
 
@@ -307,9 +303,10 @@ def _calibrate(
     Each step corrects the tuned delay by the sampled loop's delay-margin shortfall and the
     effort bound by its effort excess (never above the requirement).
     """
-    req = problem.requirements
+    levels = problem.requirements.active()  # this study calibrates these two goals by name
+    dm_req, e_req = levels.get("delay_margin_s"), levels.get("effort_max_db")
     T, result = start
-    E = req.effort_max_db if req.effort_max_db is not None else math.nan
+    E = e_req if e_req is not None else math.nan
     steps: list[CalibrationStep] = []
     for _ in range(max_steps):
         disc = [discrete_metrics(problem, result.design, spec, ld, exact_dm=False) for ld in problem.loads]
@@ -317,13 +314,13 @@ def _calibrate(
         effort = max(m.effort_nominal_db for m in disc)
         steps.append(CalibrationStep(delay_s=T, effort_db=E, status=result.status, design=result.design,
                                      dm_discrete_s=dm, effort_discrete_db=effort))
-        dm_short = 0.0 if req.delay_margin_s is None else req.delay_margin_s - dm
-        effort_over = 0.0 if req.effort_max_db is None else effort - req.effort_max_db
+        dm_short = 0.0 if dm_req is None else dm_req - dm
+        effort_over = 0.0 if e_req is None else effort - e_req
         if dm_short <= tol_s and effort_over <= tol_db:
             break
         T = max(0.0, T + dm_short)
-        if req.effort_max_db is not None:
-            E = min(req.effort_max_db, E - effort_over)
+        if e_req is not None:
+            E = min(e_req, E - effort_over)
         progress(f"  calibration: T = {1e3 * T:.4f} ms, effort bound {E:.3f} dB ...")
         result = tuner.tune(_variant(problem, T, None if math.isnan(E) else E), check=False)
     return tuple(steps)
@@ -373,8 +370,7 @@ def delay_study(
     load = smallest_load(problem)
     measure = functools.partial(measure_design, problem, spec=spec, chirp_duration=chirp_duration,
                                 step_duration=step_duration, seed=seed)
-    effort = problem.requirements.effort_max_db
-    e_req = math.nan if effort is None else effort
+    e_req = problem.requirements.active().get("effort_max_db", math.nan)
     progress("delay study: the delay-free design ...")
     free = delay_free if delay_free is not None else tuner.tune(_variant(problem, 0.0, None), check=False)
     free_design, free_status = (free, "given") if isinstance(free, Design) else (free.design, free.status)

@@ -2,10 +2,11 @@
 
 - :func:`time_grid` - the sample instants ``k Ts`` of a run;
 - :func:`chirp` - the report's reference, a *linear* frequency sweep 0.1 -> 200 Hz over 200 s
-  with amplitude 10 N m. The report says only "a frequency sweep signal between 0.1 and 200 Hz
-  in a time span of 200 seconds", but it also reads its Fig. 14 window 10 ... 10.5 s as
-  "frequencies of around 10 Hz": a linear sweep is at ``0.1 + 199.9 * 10 / 200 = 10.1`` Hz
-  there, a logarithmic one at 0.15 Hz. ``method="logarithmic"`` is available;
+  with amplitude 10 N m (:data:`CHIRP_BAND_HZ`, :data:`CHIRP_AMPLITUDE`). The report says only
+  "a frequency sweep signal between 0.1 and 200 Hz in a time span of 200 seconds", but it also
+  reads its Fig. 14 window 10 ... 10.5 s as "frequencies of around 10 Hz": a linear sweep is at
+  ``0.1 + 199.9 * 10 / 200 = 10.1`` Hz there, a logarithmic one at 0.15 Hz.
+  ``method="logarithmic"`` is available;
 - :func:`step` - a reference step or, passed as ``disturbance``, an input-disturbance step;
 - :func:`step_metrics` - overshoot, 2 % settling time and steady-state error of a simulated
   reference step; :func:`disturbance_metrics` the same of an input-disturbance step.
@@ -18,18 +19,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import ValidationError
 from ..loop.model import check_nonnegative, check_positive
+from .simulation_result import SimulationResult
 
-if TYPE_CHECKING:  # a leaf module: the result type is only named, never imported at run time
-    from .simulate import SimulationResult
+__all__ = ["CHIRP_BAND_HZ", "CHIRP_AMPLITUDE", "time_grid", "chirp", "step", "as_signal", "StepMetrics",
+           "step_metrics", "disturbance_metrics"]
 
-__all__ = ["time_grid", "chirp", "step", "as_signal", "StepMetrics", "step_metrics", "disturbance_metrics"]
+#: the report's chirp band [Hz] and amplitude [N m]
+CHIRP_BAND_HZ = (0.1, 200.0)
+CHIRP_AMPLITUDE = 10.0
 
 
 def time_grid(duration: float, Ts: float) -> np.ndarray:

@@ -18,9 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..loop.controller import Design
+from ..goals.context import GuessBatch
 from ..loop.metrics import stability
-from ..loop.responses import batch_response, dc_value
 from ..problem import TuningProblem
 
 __all__ = ["GridPoint", "GridGuess", "Landscape", "landscape", "grid_bounds", "grid_guess"]
@@ -67,35 +66,6 @@ class GridGuess:
         return self.starts[0]
 
 
-def _first_crossing(mag: np.ndarray, level: np.ndarray) -> np.ndarray:
-    """First ``omega`` where each row of ``mag`` crosses its ``level`` (log interpolation)."""
-    g = np.log(mag) - np.log(level)[:, None]
-    out = np.full(mag.shape[0], np.nan)
-    lw = np.log(OMEGA)
-    for r in range(mag.shape[0]):
-        idx = np.flatnonzero(np.sign(g[r, :-1]) != np.sign(g[r, 1:]))
-        if idx.size:
-            i = idx[0]
-            out[r] = math.exp(lw[i] - g[r, i] * (lw[i + 1] - lw[i]) / (g[r, i + 1] - g[r, i]))
-    return out
-
-
-def _margins(L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Sampled PM [deg] and DM [s] over all crossovers of each row of ``L``."""
-    lm = np.log(np.abs(L))
-    pm = np.full(L.shape[0], np.inf)
-    dm = np.full(L.shape[0], np.inf)
-    for r in range(L.shape[0]):
-        for i in np.flatnonzero(np.sign(lm[r, :-1]) != np.sign(lm[r, 1:])):
-            t = lm[r, i] / (lm[r, i] - lm[r, i + 1])
-            w = OMEGA[i] * (OMEGA[i + 1] / OMEGA[i]) ** t
-            theta = np.angle(L[r, i]) + t * np.angle(L[r, i + 1] / L[r, i])
-            theta = (theta + math.pi) % (2 * math.pi) - math.pi
-            pm[r] = min(pm[r], 180.0 - abs(math.degrees(theta)))
-            dm[r] = min(dm[r], ((theta + math.pi) % (2 * math.pi)) / w)
-    return pm, dm
-
-
 @dataclass(frozen=True)
 class Landscape:
     """Sampled objective and requirement slacks on a ``(K_p, w_c)`` grid.
@@ -140,45 +110,26 @@ def landscape(
     kp, wc : numpy.ndarray
         1-D grids of ``K_p`` [-] and ``w_c`` [rad/s] (``w_c > 0``).
     """
-    spec, req = problem.spec(), problem.requirements
+    spec = problem.spec()
     KP, WC = np.meshgrid(np.asarray(kp, float), np.asarray(wc, float), indexing="ij")
     Kp, wcs = KP.ravel(), WC.ravel()
     # a fit can dip below 0 between its samples; K_d >= 0 is physical
     Kd = np.clip(np.asarray(kd_of(Kp), dtype=float).ravel(), 0.0, None)
-    designs = [Design(Kp=float(a), Kd=float(c), wc=float(w)) for a, c, w in zip(Kp, Kd, wcs, strict=True)]
-    active = req.active()
+    batch = GuessBatch(spec, Kp, Kd, wcs, OMEGA)
     slack: dict[str, np.ndarray] = {}
-
-    def worst(name: str, value: np.ndarray, sense: str) -> None:
-        limit = active[name]
-        rel = ((value - limit) if sense == "min" else (limit - value)) / max(abs(limit), 1e-12)
-        rel = np.where(np.isnan(rel), -np.inf, rel)
-        slack[name] = np.minimum(slack.get(name, np.inf), rel)
-
-    if "effort_max_db" in active and req.effort_map == "nominal":
-        h = np.abs(batch_response(spec, "H_ru", Kp, Kd, wcs, OMEGA, None))
-        worst("effort_max_db", 20 * np.log10(np.maximum(h.max(axis=1), spec.lam + Kp)), "max")
+    for goal in problem.requirements:
+        worst = np.full(Kp.size, np.inf)
+        for load in problem.loads if goal.per_scenario else problem.loads[:1]:
+            rel = goal.normalised(goal.sampled(batch, load))
+            worst = np.minimum(worst, np.where(np.isnan(rel), -np.inf, rel))
+        slack[goal.key] = worst
     stable = np.ones(Kp.size, dtype=bool)
     for load in problem.loads:
-        pm, dm = _margins(batch_response(spec, "L", Kp, Kd, wcs, OMEGA, load))
-        if "phase_margin_deg" in active:
-            worst("phase_margin_deg", pm, "min")
-        if "delay_margin_s" in active:
-            worst("delay_margin_s", dm, "min")
-        if "bandwidth_min" in active:
-            dc = np.array([dc_value(spec, "H_ry", d, load) for d in designs])
-            h_ry = np.abs(batch_response(spec, "H_ry", Kp, Kd, wcs, OMEGA, load))
-            worst("bandwidth_min", _first_crossing(h_ry, dc / math.sqrt(2)), "min")
-        for key, name in PEAKS:
-            if key in active and (name != "H_ru" or req.effort_map == "loaded"):
-                h = np.abs(batch_response(spec, name, Kp, Kd, wcs, OMEGA, load)).max(axis=1)
-                worst(key, 20 * np.log10(h), "max")
-        stable &= np.array([stability(spec, d, load).stable for d in designs])
+        stable &= np.array([stability(spec, d, load).stable for d in batch.designs])
     slack["stable"] = np.where(stable, 0.0, -1.0)
     dload = problem.objective.design_load
-    dc = np.array([dc_value(spec, "H_ry", d, dload) for d in designs])
-    wb = _first_crossing(np.abs(batch_response(spec, "H_ry", Kp, Kd, wcs, OMEGA, dload)), dc / math.sqrt(2))
-    w0 = _first_crossing(np.abs(batch_response(spec, "H_qly", Kp, Kd, wcs, OMEGA, dload)), np.ones(Kp.size))
+    wb = batch.first_crossing("H_ry", dload, batch.dc("H_ry", dload) / math.sqrt(2))
+    w0 = batch.first_crossing("H_qly", dload, np.ones(Kp.size))
     w = problem.objective.weight
     obj = w / wb + (1 - w) / w0
     shape = KP.shape
@@ -187,10 +138,6 @@ def landscape(
         objective=np.where(np.isnan(obj), np.inf, obj).reshape(shape),
         slack={k: v.reshape(shape) for k, v in slack.items()},
     )
-
-
-PEAKS = (("peak_ry_max_db", "H_ry"), ("peak_dy_max_db", "H_dy"), ("peak_ny_max_db", "H_ny"),
-         ("effort_max_db", "H_ru"))
 
 
 def grid_bounds(problem: TuningProblem, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:

@@ -67,20 +67,18 @@ from typing import Any, Literal
 import casadi as ca
 import numpy as np
 
+from ..goals.context import Block, RowBuilder, StartContext
+from ..goals.sampling import BAND_MARGIN, Samples
 from ..loop.damping import DampingFit
 from ..loop.poly import polyadd, polymul
-from ..loop.responses import LoopSpec, casadi_dc_value, casadi_map
+from ..loop.responses import LoopSpec
 from ..problem import TuningProblem
-from .effort import EffortRule
 from .nlp_extension import Extension, ExtensionBuilder
-from .samples import BAND_MARGIN, N_REFINE, Samples, bands
+from .status import EFFORT_INFEASIBLE
 
 __all__ = ["Mode", "NLPStructure", "TuningNLP", "RawSolve", "EFFORT_INFEASIBLE"]
 
 Mode = Literal["rule", "free"]
-
-#: return status of a solve the exact effort bound shows infeasible before IPOPT runs
-EFFORT_INFEASIBLE = "Effort_Bound_Infeasible"
 
 
 @dataclass(frozen=True)
@@ -90,8 +88,7 @@ class NLPStructure:
     mode: Mode
     n_scenarios: int
     d_l: float
-    requirements: tuple[str, ...]
-    effort_map: str
+    goals: tuple[tuple[Any, ...], ...]
     grid: tuple[float, float, int]
     damping: Literal["at_least", "equal"]
     delay: float = 0.0  # baked into the sampled maps as the exact factor e^{-j omega T}
@@ -104,8 +101,7 @@ class NLPStructure:
             mode=mode,
             n_scenarios=len(problem.loads),
             d_l=problem.loads[0].d_l,
-            requirements=tuple(problem.requirements.active()),
-            effort_map=problem.requirements.effort_map,
+            goals=tuple(goal.structure() for goal in problem.requirements),
             grid=(g.omega_min, g.omega_max, g.points),
             damping=damping,  # type: ignore[arg-type]
             delay=problem.loop_delay_s,
@@ -114,7 +110,11 @@ class NLPStructure:
 
 @dataclass(frozen=True)
 class RawSolve:
-    """What IPOPT returned for one solve (before any exact check)."""
+    """What IPOPT returned for one solve (before any exact check).
+
+    ``multipliers`` maps every named row block to the largest ``|lambda|`` of its rows
+    (0 for an inactive block): which goals bind, and how much they cost.
+    """
 
     x: np.ndarray
     Kp: float
@@ -128,6 +128,8 @@ class RawSolve:
     omega_b: float
     omega_0: float
     max_violation: float
+    multipliers: dict[str, float]
+    certificate: str | None = None
 
 
 class TuningNLP:
@@ -151,13 +153,14 @@ class TuningNLP:
         Options of a plugin other than IPOPT.
     extension : ExtensionBuilder, optional
         Called once with the symbolic design ``(Kp, Kd, wc)``; its
-        :class:`~seaopt.tuning.nlp_extension.Extension` is
-        appended to this NLP (variables after the report's, rows after the report's). A
-        :class:`~seaopt.tuning.solve.Tuner` builds and caches plain NLPs only (its cache key holds
-        no extension): build an extended NLP directly, as :class:`seaopt.robust.mu_nlp.MuNLP` does.
+        :class:`~seaopt.tuning.nlp_extension.Extension` is appended to this NLP (variables after
+        the goals', rows after the goals'). A :class:`~seaopt.tuning.solve.Tuner` builds and caches
+        plain NLPs only: build an extended NLP directly, as :class:`seaopt.robust.mu_nlp.MuNLP` does.
 
     Attributes
     ----------
+    builder : RowBuilder
+        The named variable, parameter and row blocks (``builder.variables`` etc.).
     functions : dict of str to casadi.Function
         ``f(x, p)``, ``g(x, p)``, ``grad_f(x, p)`` and ``jac_g(x, p)`` for other solvers.
     extension : Extension or None
@@ -186,121 +189,29 @@ class TuningNLP:
         self.plugin = plugin
         self._plugin_options = dict(plugin_options or {})
         t0 = time.perf_counter()
-        st = self.structure
-        self.effort_rule: EffortRule | None = None
-        # the nominal effort is free of w_c only without a loop delay (with one, the delayed
-        # nominal plant no longer cancels the DOB: D = Sq + P_n e^{-sT} (Q/P_n + C))
-        if (fit is not None and "effort_max_db" in st.requirements and st.effort_map == "nominal"
-                and st.delay == 0.0):
-            rule = EffortRule(self.spec, fit, fit.lo, fit.hi)
-            self.effort_rule = rule if rule.monotone else None
-        self._kp_max: dict[float, float] = {}
         self.extension: Extension | None = None
-        self._build(ipopt_options or {}, extension)
+        self._build(problem, ipopt_options or {}, extension)
         self.build_s = time.perf_counter() - t0
         self.solves = 0
 
     # ----------------------------------------------------------------- building
-    def _build(self, ipopt_options: dict[str, Any], builder: ExtensionBuilder | None) -> None:
+    def _build(self, problem: TuningProblem, ipopt_options: dict[str, Any],
+               extension: ExtensionBuilder | None) -> None:
         st = self.structure
-        n_s = st.n_scenarios
-        Kp, lwc = ca.SX.sym("Kp"), ca.SX.sym("log_wc")
-        wc = ca.exp(lwc)
-        lwg = ca.SX.sym("log_omega_g", n_s)
-        lwb, lw0 = ca.SX.sym("log_omega_b"), ca.SX.sym("log_omega_0")
-        extra: list[ca.SX] = []
-        g: list[ca.SX] = []
-        lbg: list[np.ndarray] = []
-        ubg: list[np.ndarray] = []
-
-        def add(expr: ca.SX, lo: float, hi: float) -> None:
-            expr = ca.vec(expr)
-            g.append(expr)
-            lbg.append(np.full(expr.numel(), lo))
-            ubg.append(np.full(expr.numel(), hi))
-
-        if st.mode == "rule":
-            assert self.fit is not None
-            Kd = self.fit(Kp)
-        else:
-            Kd, wn, zeta, pole = (ca.SX.sym(n) for n in ("Kd", "omega_n", "zeta", "p"))
-            extra = [Kd, wn, zeta, pole]
-            for residual in self._damping_residuals(Kp, Kd, wn, zeta, pole):
-                add(residual, 0.0, 0.0)
-        # parameters: loads, design load, weight, requirement levels
-        P_loads = ca.SX.sym("I_l", n_s)
-        P_design = ca.SX.sym("I_design")
-        P_weight = ca.SX.sym("weight")
-        names = st.requirements
-        P_levels = ca.SX.sym("levels", len(names))
-        level = {n: P_levels[i] for i, n in enumerate(names)}
-
-        d_l = st.d_l
-        maps = {n: casadi_map(self.spec, n) for n in ("H_ry", "H_qly", "L", "H_ru", "H_dy", "H_ny")}
-        nominal_ru = casadi_map(self.spec, "H_ru", nominal=True)
-        dc_ry = casadi_dc_value(self.spec, "H_ry", d_l=d_l)
-
-        def mag2(fn: ca.Function, omega: Any, I_l: Any) -> ca.SX:
-            w = ca.vec(omega).T
-            re, im = fn.map(w.numel())(w, Kp, Kd, wc, I_l, d_l)
-            return re * re + im * im
-
-        def value(fn: ca.Function, omega: Any, I_l: Any) -> tuple[ca.SX, ca.SX]:
-            re, im = fn(omega, Kp, Kd, wc, I_l, d_l)
-            return re, im
-
-        band_below, band_above, band_requirement = bands(st.grid[2])
-        self._bands = (band_below, band_requirement)
-        P_first = ca.SX.sym("band_first", band_below.size)
-        n_min = n_s if "bandwidth_min" in level else 0
-        P_minimum = ca.SX.sym("band_minimum", band_requirement.size, n_min)
-        self._bandwidth_rows: list[slice] = []
-        # objective: omega_b at the design load, omega_0 of H_qly
-        wb, w0 = ca.exp(lwb), ca.exp(lw0)
-        half_dc2 = 0.5 * dc_ry(Kp, Kd, wc, P_design) ** 2
-        add(mag2(maps["H_ry"], wb, P_design) / half_dc2 - 1.0, 0.0, 0.0)
-        add(mag2(maps["H_ry"], wb * P_first, P_design) / half_dc2 - 1.0, BAND_MARGIN, math.inf)
-        add(mag2(maps["H_qly"], w0, P_design) - 1.0, 0.0, 0.0)
-        add(mag2(maps["H_qly"], w0 * band_below, P_design) - 1.0, -math.inf, 0.0)
-        f = P_weight / wb + (1.0 - P_weight) / w0
-
-        grid = np.geomspace(st.grid[0], st.grid[1], st.grid[2])
-        for i in range(n_s):
-            I_l = P_loads[i]
-            wg = ca.exp(lwg[i])
-            add(mag2(maps["L"], wg, I_l) - 1.0, 0.0, 0.0)
-            add(mag2(maps["L"], wg * band_above, I_l) - 1.0, -math.inf, 0.0)
-            re, im = value(maps["L"], wg, I_l)
-            if "phase_margin_deg" in level:
-                add(re + ca.cos(level["phase_margin_deg"] * math.pi / 180.0), 0.0, math.inf)
-            if "delay_margin_s" in level:
-                add(math.pi + ca.atan2(im, re) - wg * level["delay_margin_s"], 0.0, math.inf)
-            if "bandwidth_min" in level:  # rows freed by solve() where the load is the design load
-                half = 0.5 * dc_ry(Kp, Kd, wc, I_l) ** 2
-                band = level["bandwidth_min"] * P_minimum[:, i]
-                start = sum(e.numel() for e in g)
-                add(mag2(maps["H_ry"], band, I_l) / half - 1.0, BAND_MARGIN, math.inf)
-                self._bandwidth_rows.append(slice(start, start + band.numel()))
-            for key, name in (("peak_ry_max_db", "H_ry"), ("peak_dy_max_db", "H_dy"),
-                              ("peak_ny_max_db", "H_ny")):
-                if key in level:
-                    add(mag2(maps[name], grid, I_l) / 10.0 ** (level[key] / 10.0) - 1.0, -math.inf, 0.0)
-            if "effort_max_db" in level and st.effort_map == "loaded":
-                add(mag2(maps["H_ru"], grid, I_l) / 10.0 ** (level["effort_max_db"] / 10.0) - 1.0,
-                    -math.inf, 0.0)
-        P_refine = ca.SX.sym("omega_refine", N_REFINE)
-        if "effort_max_db" in level and st.effort_map == "nominal" and self.effort_rule is None:
-            bound = 10.0 ** (level["effort_max_db"] / 10.0)
-            add(mag2(nominal_ru, grid, 1.0) / bound - 1.0, -math.inf, 0.0)
-            # samples the tuner places around the exact peak when the check finds it between grid points
-            add(mag2(nominal_ru, P_refine, 1.0) / bound - 1.0, -math.inf, 0.0)
-            add((self.spec.lam + Kp) ** 2 / bound - 1.0, -math.inf, 0.0)  # |H_ru^n(j inf)|
-
-        x = ca.vertcat(Kp, lwc, lwg, lwb, lw0, *extra)
-        p = ca.vertcat(P_loads, P_design, P_weight, P_levels, P_refine, P_first, ca.vec(P_minimum))
+        b = self._design_variables(problem)
+        f = self._objective(b)
+        for goal in problem.requirements:
+            goal.rows(b)
+        b.layout()
+        self.builder = b
+        x = ca.vertcat(*(blk.expr for blk in b.variables))
+        p = ca.vertcat(*(ca.vec(blk.expr) for blk in b.parameters))
+        g = [blk.expr for blk in b.rows]
+        lbg = [blk.lo for blk in b.rows]
+        ubg = [blk.hi for blk in b.rows]
         self.extra_x = slice(x.numel(), x.numel())
-        if builder is not None:  # appended last, so the report's layout and row slices stay put
-            ext = self.extension = builder(Kp, Kd, wc)
+        if extension is not None:  # appended last, so the goals' layout and row slices stay put
+            ext = self.extension = extension(b.Kp, b.Kd, b.wc)
             self.extra_x = slice(x.numel(), x.numel() + ext.x.numel())
             x, p = ca.vertcat(x, ext.x), ca.vertcat(p, ext.p)
             g.append(ext.g)
@@ -308,9 +219,6 @@ class TuningNLP:
             ubg.append(ext.ubg)
             f = f if ext.objective is None else ext.objective
             f = f if ext.objective_term is None else f + ext.objective_term
-        self._n_x = x.numel()
-        self._n_s = n_s
-        self._levels = names
         nlp = {"x": x, "p": p, "f": f, "g": ca.vertcat(*g)}
         self.functions = {
             "f": ca.Function("f", [x, p], [f]),
@@ -318,25 +226,67 @@ class TuningNLP:
             "grad_f": ca.Function("grad_f", [x, p], [ca.gradient(f, x)]),
             "jac_g": ca.Function("jac_g", [x, p], [ca.jacobian(nlp["g"], x)]),
         }
-        if self.plugin == "ipopt":
-            opts: dict[str, Any] = {
-                "ipopt.print_level": 0,
-                "print_time": False,
-                "ipopt.sb": "yes",
-                "ipopt.tol": 1e-10,
-                "ipopt.max_iter": 500,
-                # adaptive barrier updates: 8 instead of 22 iterations on the paper problem and the
-                # same optima on the whole catalogue; in mode "free" it stopped at a worse KKT point
-                # of the paper problem (objective 0.03032 vs 0.02999), so that mode stays monotone
-                "ipopt.mu_strategy": "adaptive" if st.mode == "rule" else "monotone",
-                **{k if k.startswith("ipopt.") else f"ipopt.{k}": v for k, v in ipopt_options.items()},
-            }
-        else:  # e.g. CasADi's sqpmethod with a QP solver shipped in the wheel
-            opts = {"print_time": False, **self._plugin_options}
-        self.solver = ca.nlpsol("seaopt", self.plugin, nlp, opts)
-        self._lbg = np.concatenate(lbg)
-        self._ubg = np.concatenate(ubg)
-        self._kd = ca.Function("Kd", [x], [Kd])
+        self.solver = ca.nlpsol("seaopt", self.plugin, nlp, self._solver_options(st.mode, ipopt_options))
+        self._lbg = np.concatenate(lbg) if lbg else np.zeros(0)
+        self._ubg = np.concatenate(ubg) if ubg else np.zeros(0)
+        self._kd = ca.Function("Kd", [x], [b.Kd])
+
+    def _solver_options(self, mode: Mode, ipopt_options: dict[str, Any]) -> dict[str, Any]:
+        if self.plugin != "ipopt":  # e.g. CasADi's sqpmethod with a QP solver shipped in the wheel
+            return {"print_time": False, **self._plugin_options}
+        return {
+            "ipopt.print_level": 0,
+            "print_time": False,
+            "ipopt.sb": "yes",
+            "ipopt.tol": 1e-10,
+            "ipopt.max_iter": 500,
+            # adaptive barrier updates: 8 instead of 22 iterations on the paper problem and the
+            # same optima on the whole catalogue; in mode "free" it stopped at a worse KKT point
+            # of the paper problem (objective 0.03032 vs 0.02999), so that mode stays monotone
+            "ipopt.mu_strategy": "adaptive" if mode == "rule" else "monotone",
+            **{k if k.startswith("ipopt.") else f"ipopt.{k}": v for k, v in ipopt_options.items()},
+        }
+
+    def _design_variables(self, problem: TuningProblem) -> RowBuilder:
+        """``K_p``, ``log w_c`` (and in mode "free" ``K_d`` with the damping cubic's factors)."""
+        st = self.structure
+        Kp = ca.SX.sym("Kp")
+        lwc = ca.SX.sym("log_wc")
+        if st.mode == "rule":
+            assert self.fit is not None
+            Kd: Any = self.fit(Kp)
+        else:
+            Kd = ca.SX.sym("Kd")
+        grid = np.geomspace(st.grid[0], st.grid[1], st.grid[2])
+        b = RowBuilder(self.spec, st.n_scenarios, st.d_l, grid, Kp, Kd, ca.exp(lwc), self.fit)
+        b.variables.append(_block("Kp", Kp, lambda s: np.array([s.design.Kp])))
+        b.variables.append(_block("log_wc", lwc, lambda s: np.array([math.log(s.design.wc)])))
+        if st.mode == "free":
+            cubic = ca.vertcat(*(ca.SX.sym(n) for n in ("omega_n", "zeta", "p")))
+            b.variables.append(_block("Kd", Kd, lambda s: np.array([s.design.Kd])))
+            b.variables.append(_block("damping_cubic", cubic,
+                                      lambda s: np.array(_cubic_factors(self.spec, s.design.Kp,
+                                                                        s.design.Kd))))
+            for k, residual in enumerate(self._damping_residuals(Kp, Kd, cubic[0], cubic[1], cubic[2])):
+                b.add(f"damping[{k}]", residual, 0.0, 0.0)
+        return b
+
+    def _objective(self, b: RowBuilder) -> ca.SX:
+        """Report eq. 14 at the design load, with the first crossings as variables."""
+        lwb = b.variable("log_omega_b", 1, math.log(1e-2), math.log(1e7),
+                         start=lambda s: np.log([_finite(s.design_point.bandwidth)]))
+        lw0 = b.variable("log_omega_0", 1, math.log(1e-2), math.log(1e7),
+                         start=lambda s: np.log([_finite(s.design_point.w0db)]))
+        design, weight = b.parameter("I_design", 1), b.parameter("weight", 1)
+        first = b.sample("objective:band", b.bands[0], upper=1.0)
+        wb, w0 = ca.exp(lwb), ca.exp(lw0)
+        half_dc2 = 0.5 * b.dc("H_ry", design) ** 2
+        b.add("objective:bandwidth", b.mag2("H_ry", wb, design) / half_dc2 - 1.0, 0.0, 0.0)
+        b.add("objective:bandwidth_band", b.mag2("H_ry", wb * first, design) / half_dc2 - 1.0,
+              BAND_MARGIN, math.inf)
+        b.add("objective:transparency", b.mag2("H_qly", w0, design) - 1.0, 0.0, 0.0)
+        b.add("objective:transparency_band", b.mag2("H_qly", w0 * b.bands[0], design) - 1.0, -math.inf, 0.0)
+        return weight / wb + (1.0 - weight) / w0
 
     def _damping_residuals(self, Kp: ca.SX, Kd: ca.SX, wn: ca.SX, zeta: ca.SX, pole: ca.SX) -> list[ca.SX]:
         nom = self.spec.nominal
@@ -347,56 +297,56 @@ class TuningNLP:
         return [(chi[k] / lead - target[k]) / (abs(float(nom.den[k] / nom.den[0])) + 1.0)
                 for k in range(1, 4)]
 
-    # ------------------------------------------------------------------ solving
+    # ------------------------------------------------------------------ parameters and bounds
+    def _check_structure(self, problem: TuningProblem) -> None:
+        if NLPStructure.of(problem, self.structure.mode, self.structure.damping) != self.structure:
+            raise ValueError("problem has a different structure; build a new TuningNLP for it")
+
     def parameters(self, problem: TuningProblem, samples: Samples | None = None,
                    extra_p: np.ndarray | None = None) -> np.ndarray:
         """Parameter vector of ``problem`` (its loads, levels and weight) for this structure.
 
-        ``samples``: positions of the parametric samples (default: :meth:`default_samples`,
+        ``samples``: positions of the movable samples (default: :meth:`default_samples`,
         i.e. no refinement). ``extra_p``: values of the extension's parameters (required
         when it has any).
         """
-        if NLPStructure.of(problem, self.structure.mode, self.structure.damping) != self.structure:
-            raise ValueError("problem has a different structure; build a new TuningNLP for it")
-        active = problem.requirements.active()
-        levels = [active[n] for n in self._levels]
+        self._check_structure(problem)
         s = self.full_samples(samples)
-        assert s.effort is not None and s.first is not None and s.minimum is not None  # filled in
-        minimum = s.minimum if "bandwidth_min" in self._levels else s.minimum[:0]
-        return np.concatenate([
-            [ld.I_l for ld in problem.loads],
-            [problem.objective.design_load.I_l, problem.objective.weight],
-            levels,
-            s.effort,
-            s.first,
-            minimum.ravel(),  # row-major (scenario, sample) = CasADi's column-major (sample, scenario)
-            self._extra_p(extra_p),
-        ])
+        values: dict[str, Any] = {
+            "I_l": [ld.I_l for ld in problem.loads],
+            "I_design": [problem.objective.design_load.I_l],
+            "weight": [problem.objective.weight],
+            **{f"level:{g.key}": [g.level] for g in problem.requirements},
+            **s.values,
+        }
+        parts = [np.asarray(values[blk.name], dtype=float).ravel(order="F")
+                 for blk in self.builder.parameters]
+        return np.concatenate([*parts, self._extra_p(extra_p)])
 
     def default_samples(self) -> Samples:
-        """The samples of an unrefined NLP (the bands of :func:`bands`, effort samples over the grid)."""
-        first, minimum = self._bands
-        return Samples(
-            effort=np.geomspace(self.structure.grid[0], self.structure.grid[1], N_REFINE),
-            first=first.copy(),
-            minimum=np.tile(minimum, (self._n_s, 1)),
-        )
+        """The movable samples of an unrefined NLP, by name."""
+        return Samples({blk.name: blk.default.copy() for blk in self.builder.parameters
+                        if blk.default is not None})
 
     def full_samples(self, samples: Samples | None) -> Samples:
         """``samples`` with the defaults filled in, checked against this NLP's shapes."""
         default = self.default_samples()
         if samples is None:
             return default
+        unknown = sorted(set(samples.values) - set(default.values))
+        if unknown:
+            raise ValueError(f"unknown samples {unknown[0]!r}; this NLP has {sorted(default.values)}")
+        uppers = {blk.name: blk.upper for blk in self.builder.parameters if blk.default is not None}
         out = {}
-        for name, upper in (("effort", math.inf), ("first", 1.0), ("minimum", 1.0)):
-            given, base = getattr(samples, name), getattr(default, name)
+        for name, base in default.values.items():
+            given = samples.get(name)
             value = base if given is None else np.asarray(given, dtype=float)
             if value.shape != base.shape:
-                raise ValueError(f"`samples.{name}` must have shape {base.shape}, got {value.shape}")
-            if not np.all((value > 0.0) & (value <= upper)):
-                raise ValueError(f"`samples.{name}` must lie in (0, {upper:g}], got {value}")
+                raise ValueError(f"`samples[{name!r}]` must have shape {base.shape}, got {value.shape}")
+            if not np.all((value > 0.0) & (value <= uppers[name])):
+                raise ValueError(f"`samples[{name!r}]` must lie in (0, {uppers[name]:g}], got {value}")
             out[name] = value
-        return Samples(**out)
+        return Samples(out)
 
     def _extra_p(self, extra_p: np.ndarray | None) -> np.ndarray:
         n = 0 if self.extension is None else self.extension.p.numel()
@@ -408,71 +358,52 @@ class TuningNLP:
         return values
 
     def bounds(self, problem: TuningProblem) -> tuple[np.ndarray, np.ndarray]:
-        """Box bounds of the decision vector from ``problem.bounds``."""
-        b = problem.bounds
+        """Box bounds of the decision vector from ``problem.bounds`` and the goals' bound rules."""
+        b, blocks = problem.bounds, self.builder
+        lo = np.concatenate([blk.lo for blk in blocks.variables])
+        hi = np.concatenate([blk.hi for blk in blocks.variables])
         wc_lo = max(b.wc[0], 1e-3 * b.wc[1])  # wc = 0 is no DOB at all; keep the log finite
-        lo = [b.Kp[0], math.log(wc_lo)] + [math.log(1e-2)] * self._n_s + [math.log(1e-2)] * 2
-        hi = [b.Kp[1], math.log(b.wc[1])] + [math.log(1e7)] * self._n_s + [math.log(1e7)] * 2
-        active = problem.requirements.active()
-        if self.effort_rule is not None:
-            lo_kp, hi_kp = lo[0], min(hi[0], self.kp_max(active["effort_max_db"]))
-            hi[0] = max(hi_kp, lo_kp)  # an empty interval is reported by solve(), not by IPOPT
-        if "bandwidth_min" in active and problem.objective.design_load in problem.loads:
-            lo[2 + self._n_s] = max(lo[2 + self._n_s], math.log(active["bandwidth_min"]))
+        box = {"Kp": b.Kp, "log_wc": (math.log(wc_lo), math.log(b.wc[1]))}
         if self.structure.mode == "free":
-            zeta_lo = problem.damping_ratio
             zeta_hi = problem.damping_ratio if self.structure.damping == "equal" else 10.0
-            lo += [b.Kd[0], 1e-3, zeta_lo, 1e-3]
-            hi += [b.Kd[1], 1e7, zeta_hi, 1e9]
+            box["Kd"] = b.Kd
+            lo[blocks.x_index("damping_cubic")] = [1e-3, problem.damping_ratio, 1e-3]
+            hi[blocks.x_index("damping_cubic")] = [1e7, zeta_hi, 1e9]
+        for name, (a, c) in box.items():
+            lo[blocks.x_index(name)], hi[blocks.x_index(name)] = a, c
+        for rule in blocks.bound_rules:
+            rule(problem, lo, hi)
         if self.extension is not None:
             return np.concatenate([lo, self.extension.lbx]), np.concatenate([hi, self.extension.ubx])
-        return np.asarray(lo), np.asarray(hi)
+        return lo, hi
 
     def constraint_bounds(self, problem: TuningProblem) -> tuple[np.ndarray, np.ndarray]:
-        """``(lbg, ubg)`` for ``problem``.
-
-        The minimum-bandwidth band of a scenario whose load is the design load is
-        freed (``lbg = -inf``): there the bound ``omega_b >= omega_min`` of
-        :meth:`bounds` states the requirement on the objective's own first crossing.
-        """
+        """``(lbg, ubg)`` for ``problem`` after the goals' row rules (e.g. rows freed at the design load)."""
         lbg = self._lbg.copy()
-        design = problem.objective.design_load
-        for ld, rows in zip(problem.loads, self._bandwidth_rows, strict=False):
-            if ld == design:
-                lbg[rows] = -math.inf
+        for rule in self.builder.row_rules:
+            rule(problem, lbg)
         return lbg, self._ubg.copy()
 
-    def kp_max(self, level_db: float) -> float:
-        """Largest ``K_p`` whose exact nominal effort is within ``level_db`` (cached per level)."""
-        if self.effort_rule is None:
-            raise ValueError("the nominal effort is sampled in this NLP, not a bound on K_p")
-        if level_db not in self._kp_max:
-            self._kp_max[level_db] = self.effort_rule.kp_max(level_db)
-        return self._kp_max[level_db]
+    def certificate(self, problem: TuningProblem) -> str | None:
+        """Why an exact bound proves ``problem`` infeasible before any solve, or ``None``."""
+        for rule in self.builder.certificates:
+            reason = rule(problem)
+            if reason is not None:
+                return reason
+        return None
 
-    def effort_infeasible(self, problem: TuningProblem) -> bool:
-        """Whether no ``K_p`` in ``problem``'s bounds meets the exact nominal-effort bound."""
-        level = problem.requirements.active().get("effort_max_db")
-        if self.effort_rule is None or level is None:
-            return False
-        return self.kp_max(level) < problem.bounds.Kp[0]
-
-    def start(
-        self, Kp: float, Kd: float, wc: float, omega_g: list[float], omega_b: float, omega_0: float,
-        cubic: tuple[float, float, float] | None = None, extra_x0: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """Decision vector at a design whose crossovers are known (from the exact metrics).
+    # ------------------------------------------------------------------ solving
+    def start(self, context: StartContext, extra_x0: np.ndarray | None = None) -> np.ndarray:
+        """Decision vector at a design whose exact metrics are known (every block's start rule).
 
         ``extra_x0`` starts the extension's variables (default: its :attr:`Extension.x0`).
         """
-        x = [Kp, math.log(wc)] + [math.log(w) for w in omega_g] + [math.log(omega_b), math.log(omega_0)]
-        if self.structure.mode == "free":
-            assert cubic is not None
-            x += [Kd, *cubic]
+        x = np.concatenate([np.asarray(blk.start(context), dtype=float).ravel()  # type: ignore[misc]
+                            for blk in self.builder.variables])
         if self.extension is None:
             if extra_x0 is not None and np.size(extra_x0):
                 raise ValueError("`extra_x0` given, but this NLP has no extension")
-            return np.asarray(x, dtype=float)
+            return x
         ext = self.extension
         x0 = ext.x0 if extra_x0 is None else np.asarray(extra_x0, dtype=float).ravel()
         if x0.size != ext.x.numel():
@@ -484,49 +415,66 @@ class TuningNLP:
         """Solve from ``x0`` with the parameters and bounds of ``problem`` (no rebuild).
 
         ``x0`` includes the extension's variables (:meth:`start`); ``samples`` places the
-        parametric samples and ``extra_p`` holds the values of the extension's parameters
-        (see :meth:`parameters`).
+        movable samples and ``extra_p`` holds the values of the extension's parameters
+        (see :meth:`parameters`). The levels are used as given: pass
+        :func:`seaopt.tuning.solve.backed_off` of the stated problem.
         """
         t0 = time.perf_counter()
         lbx, ubx = self.bounds(problem)
         x0 = np.clip(x0, lbx, ubx)
-        if self.effort_infeasible(problem):
-            return self._effort_infeasible(x0, time.perf_counter() - t0)
+        reason = self.certificate(problem)
+        if reason is not None:
+            return self._raw(x0, math.nan, EFFORT_INFEASIBLE, False, 0, time.perf_counter() - t0, math.inf,
+                             {}, reason)
         p = self.parameters(problem, samples, extra_p)
         lbg = self.constraint_bounds(problem)[0]
         sol = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=self._ubg)
         elapsed = time.perf_counter() - t0
-        self.solves += 1
         stats = self.solver.stats()
         x = np.asarray(sol["x"]).ravel()
         gval = np.asarray(sol["g"]).ravel()
         viol = float(max(0.0, np.max(lbg - gval, initial=0.0), np.max(gval - self._ubg, initial=0.0)))
         viol = max(viol, float(np.max(np.maximum(lbx - x, x - ubx), initial=0.0)))
+        lam = np.abs(np.asarray(sol["lam_g"]).ravel())
+        multipliers = {blk.name: float(np.max(lam[blk.index], initial=0.0)) for blk in self.builder.rows}
+        lam_x = np.abs(np.asarray(sol["lam_x"]).ravel())
+        for variable, owner in self.builder.bound_owners.items():
+            at = self.builder.x_index(variable)
+            multipliers[f"{owner}:bound"] = float(np.max(lam_x[at], initial=0.0))
         # IPOPT relaxes bounds by ~1e-8 internally (and does not project failed solves back)
         x = np.clip(x, lbx, ubx)
-        n_s = self._n_s
+        return self._raw(x, float(sol["f"]), str(stats.get("return_status", "unknown")),
+                         bool(stats.get("success", False)), int(stats.get("iter_count", -1)), elapsed, viol,
+                         multipliers, None)
+
+    def _raw(self, x: np.ndarray, objective: float, status: str, success: bool, iterations: int,
+             elapsed: float, viol: float, multipliers: dict[str, float], certificate: str | None) -> RawSolve:
+        self.solves += 1
+        at = self.builder.x_index
         return RawSolve(
-            x=x,
-            Kp=float(x[0]),
-            Kd=float(self._kd(x)),
-            wc=float(math.exp(x[1])),
-            objective=float(sol["f"]),
-            return_status=str(stats.get("return_status", "unknown")),  # sqpmethod reports this too
-            success=bool(stats.get("success", False)),
-            iterations=int(stats.get("iter_count", -1)),
-            solve_s=elapsed,
-            omega_b=float(math.exp(x[2 + n_s])),
-            omega_0=float(math.exp(x[3 + n_s])),
-            max_violation=viol,
+            x=x, Kp=float(x[at("Kp")][0]), Kd=float(self._kd(x)), wc=float(math.exp(x[at("log_wc")][0])),
+            objective=objective, return_status=status, success=success, iterations=iterations,
+            solve_s=elapsed, omega_b=float(math.exp(x[at("log_omega_b")][0])),
+            omega_0=float(math.exp(x[at("log_omega_0")][0])), max_violation=viol, multipliers=multipliers,
+            certificate=certificate,
         )
 
-    def _effort_infeasible(self, x0: np.ndarray, elapsed: float) -> RawSolve:
-        """No solve: the effort bound excludes every ``K_p``; ``x0`` has ``K_p`` at its lower bound."""
-        self.solves += 1
-        n_s = self._n_s
-        return RawSolve(
-            x=x0, Kp=float(x0[0]), Kd=float(self._kd(x0)), wc=float(math.exp(x0[1])), objective=math.nan,
-            return_status=EFFORT_INFEASIBLE, success=False, iterations=0, solve_s=elapsed,
-            omega_b=float(math.exp(x0[2 + n_s])), omega_0=float(math.exp(x0[3 + n_s])),
-            max_violation=math.inf,
-        )
+
+def _block(name: str, expr: ca.SX, start: Any) -> Block:
+    n = expr.numel()
+    return Block(name, expr, np.full(n, -math.inf), np.full(n, math.inf), start=start)
+
+
+def _finite(w: float) -> float:
+    return w if math.isfinite(w) and w > 0.0 else 10.0
+
+
+def _cubic_factors(spec: LoopSpec, Kp: float, Kd: float) -> tuple[float, float, float]:
+    """``(omega_n, zeta, p)`` of the nominal PD cubic: the least-damped pair and the real pole."""
+    nom = spec.nominal
+    chi = np.asarray(polyadd(list(nom.den), polymul(list(nom.torque_num), [Kd, Kp])), dtype=float)
+    roots = np.roots(chi)
+    order = np.argsort(np.abs(roots.imag) < 1e-9 * np.abs(roots))  # complex pair first
+    pair, real = roots[order[:2]], roots[order[2]]
+    wn = math.sqrt(abs(pair[0] * pair[1]))
+    return wn, float(-(pair[0] + pair[1]).real / (2.0 * wn)), float(-real.real)

@@ -1,0 +1,313 @@
+"""What a goal's hooks are given: one context per evaluator.
+
+:class:`Scenario` (exact metrics of one design at one load), :class:`GuessBatch`
+(every design of the gridded guess on a sampled grid), :class:`RowBuilder` (the CasADi
+NLP under construction, with named variables, parameters and rows) and
+:class:`ExchangeContext` (a solve and its exact check). The python-control context,
+:class:`seaopt.goals.control.ControlScenario`, lives beside the routes it uses.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..loop.controller import Design
+from ..loop.metrics import ScenarioMetrics
+from ..loop.model import Load
+from ..loop.responses import LoopSpec, batch_response, casadi_dc_value, casadi_map, dc_value
+from ..loop.sampled import first_crossings
+from .sampling import Samples, bands
+
+__all__ = ["Scenario", "GuessBatch", "RowBuilder", "Block", "ExchangeContext", "StartContext"]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One design at one load with its exact metrics (:func:`seaopt.loop.metrics.scenario_metrics`)."""
+
+    spec: LoopSpec
+    design: Design
+    load: Load
+    metrics: ScenarioMetrics
+
+
+class GuessBatch:
+    """Every design of a guess grid, evaluated on one log grid; responses cached per map and load.
+
+    Parameters
+    ----------
+    spec : LoopSpec
+        The loop.
+    Kp, Kd, wc : numpy.ndarray
+        One entry per design.
+    omega : numpy.ndarray
+        The sampling grid [rad/s].
+    """
+
+    def __init__(self, spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
+                 omega: np.ndarray) -> None:
+        self.spec, self.Kp, self.Kd, self.wc, self.omega = spec, Kp, Kd, wc, omega
+        self.designs = [Design(Kp=float(a), Kd=float(c), wc=float(w)) for a, c, w in zip(Kp, Kd, wc,
+        strict=True)]
+        self._cache: dict[Any, Any] = {}
+
+    def response(self, name: str, load: Load | None) -> np.ndarray:
+        """``H(j omega)`` of every design, shape ``(designs, omega)``; ``load=None``: the nominal loop."""
+        key = ("resp", name, load)
+        if key not in self._cache:
+            self._cache[key] = batch_response(self.spec, name, self.Kp, self.Kd, self.wc, self.omega, load)
+        return self._cache[key]
+
+    def dc(self, name: str, load: Load | None) -> np.ndarray:
+        """Exact DC values of every design."""
+        key = ("dc", name, load)
+        if key not in self._cache:
+            self._cache[key] = np.array([dc_value(self.spec, name, d, load) for d in self.designs])
+        return self._cache[key]
+
+    def first_crossing(self, name: str, load: Load | None, level: np.ndarray) -> np.ndarray:
+        """First frequency where ``|H|`` crosses ``level`` (one per design), interpolated."""
+        return np.atleast_1d(first_crossings(self.omega, np.abs(self.response(name, load)), level))
+
+    def margins(self, load: Load) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Sampled PM [deg], DM [s] and the gain margin closest to 0 dB [dB] over every crossing."""
+        key = ("margins", load)
+        if key not in self._cache:
+            self._cache[key] = _sampled_margins(self.response("L", load), self.omega)
+        return self._cache[key]
+
+
+def _sampled_margins(L: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    lm = np.log(np.abs(L))
+    n = L.shape[0]
+    pm, dm, gm = np.full(n, np.inf), np.full(n, np.inf), np.full(n, np.inf)
+    for r in range(n):
+        for i in np.flatnonzero(np.sign(lm[r, :-1]) != np.sign(lm[r, 1:])):
+            t = lm[r, i] / (lm[r, i] - lm[r, i + 1])
+            w = omega[i] * (omega[i + 1] / omega[i]) ** t
+            theta = np.angle(L[r, i]) + t * np.angle(L[r, i + 1] / L[r, i])
+            theta = (theta + math.pi) % (2 * math.pi) - math.pi
+            pm[r] = min(pm[r], 180.0 - abs(math.degrees(theta)))
+            dm[r] = min(dm[r], ((theta + math.pi) % (2 * math.pi)) / w)
+        im = L[r].imag
+        for i in np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:])):
+            t = im[i] / (im[i] - im[i + 1])
+            re = L[r, i].real + t * (L[r, i + 1].real - L[r, i].real)
+            if re < 0.0:
+                g = -20.0 * math.log10(-re)
+                gm[r] = g if abs(g) < abs(gm[r]) else gm[r]
+    return pm, dm, gm
+
+
+@dataclass(frozen=True)
+class StartContext:
+    """A start design with its exact metrics: per scenario and at the design load."""
+
+    design: Design
+    scenarios: tuple[ScenarioMetrics, ...]
+    design_point: ScenarioMetrics
+
+
+@dataclass
+class Block:
+    """A named block of decision variables, parameters or rows of the NLP (``index``: where it sits)."""
+
+    name: str
+    expr: ca.SX
+    lo: np.ndarray
+    hi: np.ndarray
+    index: slice = field(default_factory=lambda: slice(0, 0))
+    start: Callable[[StartContext], np.ndarray] | None = None
+    default: np.ndarray | None = None
+    upper: float = math.inf
+
+
+class RowBuilder:
+    """The CasADi NLP under construction: named variables, parameters and rows.
+
+    Goals add to it through :meth:`variable`, :meth:`parameter`, :meth:`sample`,
+    :meth:`level` and :meth:`add`; shared pieces (the last gain crossover of each
+    scenario) are made once on first use. Bound rules (:meth:`on_bounds`) run at every
+    solve, so levels and loads stay parameters.
+
+    Parameters
+    ----------
+    spec : LoopSpec
+        The loop.
+    n_scenarios : int
+        Number of loads.
+    d_l : float
+        Load viscous friction of every scenario [N m s/rad].
+    grid : numpy.ndarray
+        The problem's log grid [rad/s] for sampled bounds.
+    Kp, Kd, wc : casadi.SX
+        The symbolic design (``Kd`` is an expression of ``Kp`` in mode ``"rule"``).
+    fit : callable or None
+        The damping-rule fit ``K_p -> K_d`` in mode ``"rule"``.
+    """
+
+    def __init__(self, spec: LoopSpec, n_scenarios: int, d_l: float, grid: np.ndarray,
+                 Kp: ca.SX, Kd: ca.SX, wc: ca.SX, fit: Callable[[Any], Any] | None) -> None:
+        self.spec, self.n_scenarios, self.d_l, self.grid = spec, n_scenarios, d_l, grid
+        self.Kp, self.Kd, self.wc, self.fit = Kp, Kd, wc, fit
+        self.variables: list[Block] = []
+        self.parameters: list[Block] = []
+        self.rows: list[Block] = []
+        self.bound_rules: list[Callable[[Any, np.ndarray, np.ndarray], None]] = []
+        #: variable block -> goal key whose bound rule moves its bounds (for the multipliers)
+        self.bound_owners: dict[str, str] = {}
+        self.row_rules: list[Callable[[Any, np.ndarray], None]] = []
+        self.certificates: list[Callable[[Any], str | None]] = []
+        self.state: dict[str, Any] = {}
+        self._maps: dict[tuple[str, bool], ca.Function] = {}
+        self.bands = bands(grid.size)
+        self.loads = self.parameter("I_l", n_scenarios)
+
+    # ------------------------------------------------------------------ registration
+    def variable(self, name: str, n: int, lo: float, hi: float,
+                 start: Callable[[StartContext], np.ndarray]) -> ca.SX:
+        """A block of ``n`` decision variables in ``[lo, hi]``, started by ``start``."""
+        x = ca.SX.sym(name, n)
+        self.variables.append(Block(name, x, np.full(n, lo), np.full(n, hi), start=start))
+        return x
+
+    def parameter(self, name: str, n: int | tuple[int, int]) -> ca.SX:
+        """A parameter block (values from the problem at every solve)."""
+        p = ca.SX.sym(name, *((n,) if isinstance(n, int) else n))
+        self.parameters.append(Block(name, p, np.zeros(0), np.zeros(0)))
+        return p
+
+    def sample(self, name: str, default: np.ndarray, upper: float = math.inf) -> ca.SX:
+        """Movable sample positions: a parameter with a default (:class:`~seaopt.goals.sampling.Samples`)."""
+        default = np.asarray(default, dtype=float)
+        p = ca.SX.sym(name, *default.shape) if default.ndim == 2 else ca.SX.sym(name, default.size)
+        self.parameters.append(Block(name, p, np.zeros(0), np.zeros(0), default=default, upper=upper))
+        return p
+
+    def level(self, goal: Any) -> ca.SX:
+        """The backed-off level of ``goal`` as a parameter."""
+        return self.parameter(f"level:{goal.key}", 1)
+
+    def add(self, name: str, expr: ca.SX, lo: float, hi: float) -> slice:
+        """Rows ``lo <= expr <= hi``; returns where they sit in ``g``."""
+        expr = ca.vec(expr)
+        start = sum(b.expr.numel() for b in self.rows)
+        index = slice(start, start + expr.numel())
+        self.rows.append(Block(name, expr, np.full(expr.numel(), lo), np.full(expr.numel(), hi), index=index))
+        return index
+
+    def on_bounds(self, rule: Callable[[Any, np.ndarray, np.ndarray], None], owner: str,
+                  variable: str) -> None:
+        """``rule(problem, lbx, ubx)`` tightens the bounds of ``variable`` at every solve (in place).
+
+        ``owner`` (a goal key) is credited with that variable's bound multiplier.
+        """
+        self.bound_rules.append(rule)
+        self.bound_owners[variable] = owner
+
+    def on_rows(self, rule: Callable[[Any, np.ndarray], None]) -> None:
+        """``rule(problem, lbg)`` changes row lower bounds at every solve (in place)."""
+        self.row_rules.append(rule)
+
+    def on_certificate(self, rule: Callable[[Any], str | None]) -> None:
+        """``rule(problem)``: a message when an exact bound proves the problem infeasible, else None."""
+        self.certificates.append(rule)
+
+    def x_index(self, name: str) -> slice:
+        """Where the variable block ``name`` sits in ``x`` (after :meth:`layout`)."""
+        return next(b.index for b in self.variables if b.name == name)
+
+    def layout(self) -> None:
+        """Fix the positions of the variable and parameter blocks (in registration order)."""
+        for blocks in (self.variables, self.parameters):
+            at = 0
+            for b in blocks:
+                b.index = slice(at, at + b.expr.numel())
+                at += b.expr.numel()
+
+    # ------------------------------------------------------------------ the maps
+    def map(self, name: str, nominal: bool = False) -> ca.Function:
+        """The CasADi map ``(omega, Kp, Kd, wc, I_l, d_l) -> (re, im)``, built once."""
+        if (name, nominal) not in self._maps:
+            self._maps[(name, nominal)] = casadi_map(self.spec, name, nominal=nominal)
+        return self._maps[(name, nominal)]
+
+    def mag2(self, name: str, omega: Any, I_l: Any, nominal: bool = False) -> ca.SX:
+        """``|H(j omega)|^2`` on a row of frequencies."""
+        w = ca.vec(omega).T
+        re, im = self.map(name, nominal).map(w.numel())(w, self.Kp, self.Kd, self.wc, I_l, self.d_l)
+        return re * re + im * im
+
+    def value(self, name: str, omega: Any, I_l: Any) -> tuple[ca.SX, ca.SX]:
+        """``(Re H, Im H)`` at one frequency."""
+        re, im = self.map(name)(omega, self.Kp, self.Kd, self.wc, I_l, self.d_l)
+        return re, im
+
+    def dc(self, name: str, I_l: Any) -> ca.SX:
+        """Exact symbolic DC limit of a map."""
+        key = f"dc:{name}"
+        if key not in self.state:
+            self.state[key] = casadi_dc_value(self.spec, name, d_l=self.d_l)
+        return self.state[key](self.Kp, self.Kd, self.wc, I_l)
+
+    # ------------------------------------------------------------------ shared pieces
+    def last_gain_crossover(self) -> ca.SX:
+        """``log omega_g`` per scenario: the last gain crossover, ``|L| <= 1`` on a band above it."""
+        if "log_omega_g" not in self.state:
+            lwg = self.variable("log_omega_g", self.n_scenarios, math.log(1e-2), math.log(1e7),
+                                start=_last_crossovers)
+            for i in range(self.n_scenarios):
+                wg = ca.exp(lwg[i])
+                self.add(f"gain_crossover[{i}]", self.mag2("L", wg, self.loads[i]) - 1.0, 0.0, 0.0)
+                self.add(f"gain_crossover_band[{i}]", self.mag2("L", wg * self.bands[1], self.loads[i]) - 1.0,
+                         -math.inf, 0.0)
+            self.state["log_omega_g"] = lwg
+        return self.state["log_omega_g"]
+
+
+def _last_crossovers(s: StartContext) -> np.ndarray:
+    return np.log([m.crossovers[-1].omega if m.crossovers else 1.0 for m in s.scenarios])
+
+
+@dataclass
+class ExchangeContext:
+    """A solve and its exact check, for goals that move samples (:meth:`seaopt.goals.base.Goal.exchange`).
+
+    Attributes
+    ----------
+    spec : LoopSpec
+        The loop.
+    design : Design
+        The solved design.
+    loads : tuple of Load
+        The problem's loads, in order.
+    design_load : Load
+        The objective's load.
+    scenarios : tuple of ScenarioMetrics
+        Exact metrics per load.
+    violated : tuple of str
+        Keys of the goals the exact check rejects.
+    samples : Samples
+        The samples of the solve (every name filled in); goals replace entries.
+    state : dict
+        The NLP builder's per-goal state (e.g. whether a bound is exact).
+    """
+
+    spec: LoopSpec
+    design: Design
+    loads: tuple[Load, ...]
+    design_load: Load
+    scenarios: tuple[ScenarioMetrics, ...]
+    violated: tuple[str, ...]
+    samples: Samples
+    state: dict[str, Any]
+
+    def move(self, name: str, value: np.ndarray) -> None:
+        """Replace the samples ``name``."""
+        self.samples = self.samples.replace(name, value)

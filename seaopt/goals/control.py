@@ -1,0 +1,182 @@
+"""The python-control route: the independent evaluator of every goal's cross-check.
+
+Each value here is recomputed from the block-diagram systems of
+:mod:`seaopt.loop.systems` with python-control's own routines, never from the closed
+forms of :mod:`seaopt.loop.responses`:
+
+- margins: ``stability_margins(L, returnall=True)`` (every crossover as a polynomial
+  root); the delay margin is the least lag over the gain crossovers divided by the frequency;
+- H-infinity norms: ``norm(sys, "inf", method="scipy")`` and the maximum over a dense
+  grid, the larger of the two (both are lower bounds; slycot's linfnorm is not trusted);
+- DC values: Richardson extrapolation of ``Re H(j eps)`` (``dcgain`` needs a nonsingular
+  ``A``, which the free load's origin mode denies);
+- first crossings: as gain crossovers of ``sys / level`` or on a dense grid.
+
+With a loop delay the block diagram carries a Pade approximation of it
+(:data:`seaopt.loop.systems.PADE_ORDER`); its error stays below 1e-7 (relative) up to
+``omega T = 5``.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+import control as ct
+import numpy as np
+
+from ..loop.controller import Design
+from ..loop.model import Load
+from ..loop.responses import LoopSpec
+from ..loop.sampled import first_crossings
+from ..loop.systems import channel_response, closed_loop, loop_gain_system
+
+__all__ = ["ControlScenario", "RANGE", "DENSE", "EPS_DC", "first_dense_crossing", "hinf_norm"]
+
+RANGE = (1e-3, 1e7)
+DENSE = np.geomspace(*RANGE, 20001)
+#: points per chunk when only the first crossing on DENSE is wanted
+DENSE_CHUNK = 2000
+#: frequency [rad/s] of the DC estimate: Re H(j eps) = H(0) + O(eps^2) for a real-rational H,
+#: and Richardson's (4 Re H(j eps) - Re H(2 j eps)) / 3 = H(0) + O(eps^4)
+EPS_DC = 1e-5
+
+
+def _in_range(w: np.ndarray) -> np.ndarray:
+    # python-control's polynomial route also reports the exact cancellation at s = 0 of a free
+    # load as a "crossover" near 1e-14 rad/s; seaopt searches [1e-3, 1e7] rad/s, so compare there
+    return (w >= RANGE[0]) & (w <= RANGE[1])
+
+
+def first_dense_crossing(mag: Callable[[np.ndarray], np.ndarray], level: float) -> float:
+    """First crossing of ``mag = level`` on :data:`DENSE`, interpolated in log-log.
+
+    :data:`DENSE` is evaluated in chunks from its low end and the scan stops at the first
+    sign change: the result is that of the whole grid, at a fraction of its cost.
+    """
+    for start in range(0, DENSE.size - 1, DENSE_CHUNK):
+        stop = min(start + DENSE_CHUNK + 1, DENSE.size)  # one point of overlap with the next chunk
+        w = DENSE[start:stop]
+        found = float(first_crossings(w, mag(w), level))
+        if not math.isnan(found):
+            return found
+    return math.nan
+
+
+def hinf_norm(sys: ct.StateSpace, out: str, inp: str) -> float:
+    """H-infinity norm of one channel: scipy's route or the dense grid, the larger (both are lower bounds)."""
+    siso = sys[sys.output_labels.index(out), sys.input_labels.index(inp)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        value = float(ct.norm(siso, "inf", method="scipy"))
+    grid = float(np.max(np.abs(channel_response(sys, out, inp, DENSE))))
+    return max(value, grid)
+
+
+class ControlScenario:
+    """One design at one load through python-control; systems and margins built once, on demand.
+
+    Parameters
+    ----------
+    spec : LoopSpec
+        The loop.
+    design : Design
+        The design.
+    load : Load
+        The scenario.
+    shared : dict
+        Values that do not depend on the load (e.g. the nominal loop's norms), shared by the
+        scenarios of one design.
+    """
+
+    def __init__(self, spec: LoopSpec, design: Design, load: Load, shared: dict[str, Any]) -> None:
+        self.spec, self.design, self.load, self.shared = spec, design, load, shared
+        self._cache: dict[str, Any] = {}
+
+    def _get(self, key: str, make: Callable[[], Any], shared: bool = False) -> Any:
+        store = self.shared if shared else self._cache
+        if key not in store:
+            store[key] = make()
+        return store[key]
+
+    def closed_loop(self) -> ct.StateSpace:
+        """The loaded closed loop, inputs ``(r, d, n, n_dot)``, outputs ``(y, u)``."""
+        return self._get("closed_loop", lambda: closed_loop(self.spec, self.design, self.load))
+
+    def margins(self) -> tuple[float, float, float]:
+        """Min PM [deg], min DM [s] and the gain margin [dB] closest to 0 dB of ``L``."""
+        return self._get("margins", self._margins)
+
+    def _margins(self) -> tuple[float, float, float]:
+        L = loop_gain_system(self.spec, self.design, self.load)
+        gm, pm, _, wpc, wgc, _ = (np.atleast_1d(v) for v in ct.stability_margins(L, returnall=True))
+        keep = _in_range(wgc)
+        pm, wgc = pm[keep], wgc[keep]
+        gm = gm[_in_range(wpc)] if gm.size == wpc.size else gm
+        pm_min = float(np.min(np.abs(pm))) if pm.size else math.inf
+        # python-control's pm is the phase above -180 deg; the lag a delay must add is pm mod 360
+        dm = float(np.min(np.radians(np.mod(pm, 360.0)) / wgc)) if pm.size else math.inf
+        gm_db = 20.0 * np.log10(gm)  # python-control reports the factor 1 / |L| at each phase crossover
+        gm_best = float(gm_db[np.argmin(np.abs(gm_db))]) if gm_db.size else math.inf
+        return pm_min, dm, gm_best
+
+    def dc(self, out: str = "y", inp: str = "r") -> float:
+        """DC value of a closed-loop channel by Richardson extrapolation of ``Re H(j eps)``."""
+        def make() -> float:
+            re = channel_response(self.closed_loop(), out, inp, np.array([EPS_DC, 2.0 * EPS_DC])).real
+            return float((4.0 * re[0] - re[1]) / 3.0)  # Richardson: the O(eps^2) term cancels
+        return self._get(f"dc:{out}/{inp}", make)
+
+    def hinf(self, out: str, inp: str, nominal: bool = False) -> float:
+        """``||H_{inp -> out}||_inf`` of the loaded (or, ``nominal``, the nominal) closed loop."""
+        if nominal:
+            return self._get(f"hinf:nominal:{out}/{inp}",
+                             lambda: hinf_norm(closed_loop(self.spec, self.design, None), out, inp),
+                             shared=True)
+        return self._get(f"hinf:{out}/{inp}", lambda: hinf_norm(self.closed_loop(), out, inp))
+
+    def bandwidth(self) -> float:
+        """First frequency where ``|H_ry|`` falls to ``|H_ry(0)| / sqrt(2)`` [rad/s]."""
+        return self._get("bandwidth", self._bandwidth)
+
+    def _bandwidth(self) -> float:
+        dc = self.dc()
+        level = abs(dc) / math.sqrt(2.0)
+        if abs(dc) <= 1e-9:
+            return math.nan
+        cl = self.closed_loop()
+        if self.spec.delay > 0.0:  # the polynomial margin route is ill-conditioned with the Pade block
+            return first_dense_crossing(lambda w: np.abs(channel_response(cl, "y", "r", w)), level)
+        _, _, _, _, wgc, _ = (np.atleast_1d(v) for v in
+                              ct.stability_margins(cl[0, 0] * (1.0 / level), returnall=True))
+        wgc = wgc[_in_range(wgc)]
+        return float(np.min(wgc)) if wgc.size else math.nan
+
+
+def peak_of(h: Callable[[np.ndarray], np.ndarray], dc: float) -> float:
+    """``sup |h(jw)|`` over ``w >= 0``: the maximum on :data:`DENSE`, refined between its neighbours.
+
+    ``dc`` is the value at ``w = 0`` (the supremum includes it).
+    """
+    from scipy.optimize import minimize_scalar
+
+    mag = np.abs(h(DENSE))
+    i = int(np.argmax(mag))
+    best = float(mag[i])
+    if 0 < i < DENSE.size - 1:
+        res = minimize_scalar(lambda x: -float(np.abs(h(np.array([math.exp(x)])))[0]),
+                              bounds=(math.log(DENSE[i - 1]), math.log(DENSE[i + 1])), method="bounded",
+                              options={"xatol": 1e-12})
+        best = max(best, float(-res.fun))
+    return max(best, abs(dc))
+
+
+def map_peak(spec: LoopSpec, design: Design, load: Load | None, name: str) -> float:
+    """``sup |H|`` of one map through the block-diagram systems (DC by Richardson extrapolation)."""
+    from ..loop.systems import map_response_function
+
+    h = map_response_function(spec, name, design, load)
+    re = h(np.array([EPS_DC, 2.0 * EPS_DC])).real
+    return peak_of(h, float((4.0 * re[0] - re[1]) / 3.0))

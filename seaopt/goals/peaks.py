@@ -1,0 +1,106 @@
+"""Peak goals: ``sup_w |H(jw)|`` of the reference, disturbance and noise maps.
+
+NLP form: ``|H(j w_k)|^2 <= 10^(level/10)`` on the problem's grid at every load, on
+movable samples per load, and at ``w = 0`` (the exact symbolic DC limit). A peak between
+grid points is caught by the exact check (a
+bounded search around the grid maximum, the DC limit and the limit at infinity); the
+exchange step then puts the movable samples around the exact peak and the NLP re-solves
+without a rebuild.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ..loop.metrics import MetricGrid, peak
+from ..loop.responses import dc_value, response_function
+from ..loop.sampled import db
+from .base import Goal, Sense
+from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
+from .control import ControlScenario, map_peak
+from .sampling import N_REFINE, moved
+
+__all__ = ["PeakGoal", "PeakRy", "PeakDy", "PeakNy"]
+
+
+@dataclass(frozen=True)
+class PeakGoal(Goal):
+    """Maximum peak of one closed-loop map over frequency [dB] (subclasses name the map)."""
+
+    unit: ClassVar[str] = "dB"
+    sense: ClassVar[Sense] = "max"
+    bounds: ClassVar[tuple[float, float]] = (-200.0, 200.0)
+    # the python-control peak is a dense-grid maximum refined by a bounded search (xatol 1e-12)
+    tolerance: ClassVar[tuple[float, float]] = (0.0, 1e-6)
+    map_name: ClassVar[str]
+    metric_field: ClassVar[str]
+
+    def exact(self, s: Scenario) -> float:
+        return float(getattr(s.metrics, self.metric_field))
+
+    def control(self, c: ControlScenario) -> float:
+        return float(db(map_peak(c.spec, c.design, c.load, self.map_name)))
+
+    def sampled(self, b: GuessBatch, load: Any) -> np.ndarray:
+        return np.asarray(db(np.abs(b.response(self.map_name, load)).max(axis=1)))
+
+    def rows(self, b: RowBuilder) -> None:
+        bound = 10.0 ** (b.level(self) / 10.0)
+        default = np.tile(np.geomspace(b.grid[0], b.grid[-1], N_REFINE), (b.n_scenarios, 1))
+        refine = b.sample(f"{self.key}:omega", default)
+        for i in range(b.n_scenarios):
+            b.add(f"{self.key}[{i}]", b.mag2(self.map_name, b.grid, b.loads[i]) / bound - 1.0, -math.inf, 0.0)
+            b.add(f"{self.key}:refine[{i}]", b.mag2(self.map_name, refine[i, :], b.loads[i]) / bound - 1.0,
+                  -math.inf, 0.0)
+            # the supremum includes w = 0, below the grid: the exact DC limit as its own row
+            b.add(f"{self.key}:dc[{i}]", b.dc(self.map_name, b.loads[i]) ** 2 / bound - 1.0, -math.inf, 0.0)
+
+    def exchange(self, x: ExchangeContext) -> None:
+        if self.key not in x.violated:
+            return
+        refine = np.array(x.samples[f"{self.key}:omega"], dtype=float)
+        for i, (load, m) in enumerate(zip(x.loads, x.scenarios, strict=True)):
+            if float(getattr(m, self.metric_field)) > self.level:
+                h = response_function(x.spec, self.map_name, x.design, load)
+                dc = dc_value(x.spec, self.map_name, x.design, load)
+                _, where = peak(h, MetricGrid().omega(), dc, at_infinity=True)
+                if 0.0 < where < math.inf:  # a peak at DC or infinity is no sample's business
+                    refine[i] = moved(refine[i], where, math.inf)  # earlier peaks keep their samples
+        x.move(f"{self.key}:omega", refine)
+
+
+@dataclass(frozen=True)
+class PeakRy(PeakGoal):
+    """Maximum peak of ``|H_ry|`` (reference tracking resonance) [dB]."""
+
+    key: ClassVar[str] = "peak_ry_max_db"
+    label: ClassVar[str] = "peak of |H_ry|"
+    definition: ClassVar[str] = "sup_w |H_ry(jw)| (DC included), reference -> torque"
+    map_name: ClassVar[str] = "H_ry"
+    metric_field: ClassVar[str] = "peak_ry_db"
+
+
+@dataclass(frozen=True)
+class PeakDy(PeakGoal):
+    """Maximum peak of ``|H_dy|`` (input disturbance to torque) [dB]."""
+
+    key: ClassVar[str] = "peak_dy_max_db"
+    label: ClassVar[str] = "peak of |H_dy|"
+    definition: ClassVar[str] = "sup_w |H_dy(jw)|, input disturbance -> torque"
+    map_name: ClassVar[str] = "H_dy"
+    metric_field: ClassVar[str] = "peak_dy_db"
+
+
+@dataclass(frozen=True)
+class PeakNy(PeakGoal):
+    """Maximum peak of ``|H_ny|`` (measurement noise to torque) [dB]."""
+
+    key: ClassVar[str] = "peak_ny_max_db"
+    label: ClassVar[str] = "peak of |H_ny|"
+    definition: ClassVar[str] = "sup_w |H_ny(jw)|, torque-sensor noise -> torque"
+    map_name: ClassVar[str] = "H_ny"
+    metric_field: ClassVar[str] = "peak_ny_db"
