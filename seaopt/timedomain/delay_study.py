@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from ..evaluate import json_number
+from ..goals.context import Scenario
 from ..goals.requirements import Requirements
 from ..loop.controller import Design
 from ..loop.metrics import scenario_metrics
@@ -153,31 +154,36 @@ def _h1_shape(omega: np.ndarray, H: np.ndarray) -> tuple[float, float, float]:
     return w_b, 20.0 * math.log10(mag[i]), float(omega[i])
 
 
-def _checks(
-    req: Requirements, disc: tuple[DiscreteMetrics, ...], bw_sim: float, peak_sim: float
-) -> tuple[Check, ...]:
-    """Every active requirement in the discrete loop.
+#: where the discrete-loop values come from (one line for the whole table)
+SOURCE = ("sampled loop (exact linear model): margins from L(e^jwTs), the delay margin by eigenvalues; "
+          "bandwidth and |H_ry| peak from the H1 estimate of the chirp run")
 
-    Margins, effort and the ``H_dy``/``H_ny`` peaks from the exact sampled model (worst load),
-    the delay margin by eigenvalues, bandwidth and ``H_ry`` peak from the simulated FRF.
+
+def _checks(
+    problem: TuningProblem, design: Design, disc: tuple[DiscreteMetrics, ...], bw_sim: float, peak_sim: float
+) -> tuple[Check, ...]:
+    """Every goal of ``problem`` on the discrete loop, through the goal's own exact metric.
+
+    Each load's continuous metrics have the sampled loop's values put in their place (the
+    delay margin by eigenvalues, bandwidth and ``H_ry`` peak from the simulated FRF), so a
+    goal reads the discrete loop exactly as it reads the continuous one; what the sampled
+    loop does not measure (the DC gain, the loaded effort) is nan, i.e. not shown to hold.
     """
-    worst = lambda attr, f=min: f(getattr(m, attr) for m in disc)  # noqa: E731
-    values = {
-        "phase_margin_deg": (worst("phase_margin_deg"), "deg", "sampled loop L(e^jwTs)"),
-        "delay_margin_s": (worst("delay_margin_exact_s"), "s", "sampled loop, eigenvalues"),
-        "bandwidth_min": (bw_sim, "rad/s", "H1 estimate of the chirp run"),
-        "effort_max_db": (worst("effort_nominal_db", max), "dB", "sampled nominal loop H_ru"),
-        "gain_margin_db": (min(abs(m.gain_margin_db) for m in disc), "dB", "sampled loop L(e^jwTs)"),
-        "peak_ry_max_db": (peak_sim, "dB", "H1 estimate of the chirp run"),
-        "peak_dy_max_db": (worst("peak_dy_db", max), "dB", "sampled loop"),
-        "peak_ny_max_db": (worst("peak_ny_db", max), "dB", "sampled loop"),
-    }
+    spec = dataclasses.replace(problem.spec(), delay=0.0)
+    scenarios = []
+    for ld, d in zip(problem.loads, disc, strict=True):
+        m = dataclasses.replace(
+            scenario_metrics(spec, design, ld), phase_margin_deg=d.phase_margin_deg,
+            delay_margin_s=d.delay_margin_exact_s, gain_margin_db=d.gain_margin_db, bandwidth=bw_sim,
+            peak_ry_db=peak_sim, peak_dy_db=d.peak_dy_db, peak_ny_db=d.peak_ny_db,
+            effort_nominal_db=d.effort_nominal_db, effort_loaded_db=math.nan, dc_gain=math.nan)
+        scenarios.append(Scenario(spec, design, ld, m))
     out = [Check(name="stable", sense="min", limit=1.0, value=float(all(m.stable for m in disc)), unit="-",
                  source="sampled loop, eigenvalues")]
-    for goal in req:  # the sense is the goal's; this study only supplies its own measurement routes
-        value, unit, source = values.get(goal.key, (math.nan, goal.unit, "not measured in the sampled loop"))
-        out.append(Check(name=goal.key, sense=goal.sense, limit=goal.level, value=float(value), unit=unit,
-                         source=source))
+    for goal in problem.requirements:
+        value = goal.worst(tuple(float(goal.exact(s)) for s in scenarios))
+        out.append(Check(name=goal.key, sense=goal.sense, limit=goal.level, value=value, unit=goal.unit,
+                         source="sampled loop"))
     return tuple(out)
 
 
@@ -201,7 +207,7 @@ def measure_design(
         continuous_dm_s=cont.delay_margin_s, continuous_pm_deg=cont.phase_margin_deg,
         effective=effective_delay(problem, design, spec, load), discrete=disc, bandwidth_sim=bw,
         peak_sim_db=pk, peak_sim_omega=pk_w, step=steps.reference, disturbance=steps.disturbance,
-        checks=_checks(problem.requirements, disc, bw, pk))
+        checks=_checks(problem, design, disc, bw, pk))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -472,7 +478,8 @@ def _markdown(st: DelayStudy) -> str:
         *_design_rows(st),
         "",
         "Requirements in the discrete loop (sampled-loop values are the worst over the problem's loads; "
-        "simulated ones at the smallest load, nonlinear simulation with friction and noise):",
+        "simulated ones at the smallest load, nonlinear simulation with friction and noise; "
+        f"{SOURCE}):",
         "",
         *_check_rows(st),
         "",
