@@ -114,6 +114,8 @@ def tune_text(result: TuneResult, comparison: Sequence[tuple[str, Evaluation]]) 
         f"Kp = {g.Kp:.4g}, Kd = {g.Kd:.4g} s, wc = {g.wc:.4g} rad/s, objective {g.objective:.4g}",
         "sampled vs exact: " + ", ".join(f"{k} {a:.6g} / {b:.6g}" for k, (a, b) in result.sampled.items())
         + f" (max relative error {result.max_sampling_error:.1e})",
+        "binding goals (Lagrange multiplier): "
+        + (", ".join(f"{b.key} ({b.multiplier:.3g})" for b in result.binding) or "none"),
     ]
     parts = ["\n".join(lines), comparison_text(comparison), evaluation_text(result.evaluation)]
     return "\n\n".join(parts)

@@ -1,68 +1,45 @@
-"""The tuning problem as a CasADi nonlinear program (formulation.md section 5).
+"""The tuning problem as a CasADi nonlinear program, assembled goal by goal.
 
-Every requirement becomes smooth inequalities sampled on frequency grids; no
-grid index is ever selected and no branch depends on a value:
+The NLP has named blocks (:class:`~seaopt.goals.context.RowBuilder`): decision variables
+``Kp``, ``log_wc`` (in mode ``"free"`` also ``Kd`` and the damping cubic's factors), the
+objective's first crossings ``log_omega_b``, ``log_omega_0`` and whatever the goals add
+(e.g. ``log_omega_g``, the last gain crossover per scenario); parameters ``I_l`` (the loads),
+``I_design``, ``weight``, one ``level:<key>`` per goal and the movable samples; rows named by
+their owner. Every requirement is a smooth function of the design on frequency grids; no grid
+index is ever selected and no branch depends on a value.
 
-Bandwidth and transparency crossover of the objective
-    are decision variables ``omega_b`` and ``omega_0`` (in log scale) with
-    ``|H_ry(j omega_b)|^2 = |H_ry(0)|^2 / 2`` and ``|H_ry(j omega_b sigma)|^2 >=
-    |H_ry(0)|^2 / 2`` on a grid ``sigma`` in ``[1e-3, 0.99]`` scaled by the variable
-    itself, so ``omega_b`` is the *first* crossing at every sample (likewise
-    ``|H_qly| <= 1`` below ``omega_0``). ``H_ry(0)`` is the exact symbolic DC limit.
-    Exact at the solution up to crossings between band samples; the band's ratios
-    ``sigma`` are parameters (:class:`~seaopt.tuning.samples.Samples`), so the exact check can move some
-    of them onto a dip it found between samples and the NLP re-solves without a
-    rebuild (:mod:`seaopt.tuning.exchange`). Band rows require ``BAND_MARGIN`` above half
-    power, so a dip the samples hold at the boundary is strictly above it.
-Minimum bandwidth
-    ``|H_ry(j w)|^2 >= |H_ry(0)|^2 / 2`` for ``w`` on a grid of ``(0, omega_min]``
-    scaled by the requirement level (so the level is a parameter), one band of
-    parametric ratios per scenario. Exact at the samples: ``omega_b >= omega_min``
-    holds unless ``|H_ry|`` dips between samples.
-Phase and delay margin
-    one variable per scenario, the *last* gain crossover ``omega_g``:
-    ``|L(j omega_g)|^2 = 1`` and ``|L(j omega_g sigma)|^2 <= 1`` for ``sigma`` in
-    ``(1, 100]``; at it ``Re L >= -cos(PM_min)`` (the angular distance of a point of
-    the unit circle from -1) and ``pi + atan2(Im L, Re L) >= omega_g DM_min`` (the
-    lag a pure delay must add). Exact at that crossover. Lower crossovers are
-    not constrained here (for the report's problems their margins are large); the
-    exact check after the solve covers every crossover and rejects a design whose
-    lower crossover violates a margin.
-    For the design load the minimum bandwidth is simply the bound
-    ``omega_b >= omega_min`` on the objective's first-crossing variable.
-H-infinity bounds (effort, peaks)
-    ``|H(j w_k)|^2 <= 10^(level/10)`` on the problem's grid, plus the
-    high-frequency limit ``(lambda + K_p)^2`` of the nominal effort. Sampled: a
-    peak between samples is caught by the exact check and the grid is refined.
-    Exception: in mode ``"rule"`` without a loop delay the nominal effort depends on
-    ``K_p`` alone (:mod:`seaopt.tuning.effort`), so where it is monotone along the rule it
-    becomes the exact box bound ``K_p <= K_p^max(level)`` and needs no samples.
+Objective (report eq. 14) at the design load
+    ``omega_b`` and ``omega_0`` (in log scale) with ``|H_ry(j omega_b)|^2 = |H_ry(0)|^2 / 2``
+    and ``|H_ry(j omega_b sigma)|^2 >= |H_ry(0)|^2 / 2`` on a band ``sigma`` in ``[1e-3, 0.99]``
+    scaled by the variable itself, so ``omega_b`` is the *first* crossing (likewise ``|H_qly|
+    <= 1`` below ``omega_0``). ``H_ry(0)`` is the exact symbolic DC limit. The band's ratios are
+    movable samples (:mod:`seaopt.tuning.exchange`).
+Goals
+    each adds its own rows, variables, parameters and bound rules
+    (:meth:`seaopt.goals.base.Goal.rows`); their forms are stated in their modules
+    (:mod:`seaopt.goals.margins`, :mod:`~seaopt.goals.bandwidth`, :mod:`~seaopt.goals.effort`,
+    :mod:`~seaopt.goals.peaks`).
 Damping
-    ``Kd = fit(Kp)`` (mode ``"rule"``: the report's polynomial fit), or ``Kd`` free
-    with the nominal PD loop's cubic factored as ``(s^2 + 2 zeta w_n s + w_n^2)(s + p)``
-    by coefficient matching (three equalities, exact) and ``zeta >= zeta_min``
-    or ``zeta = zeta_min``.
+    ``Kd = fit(Kp)`` (mode ``"rule"``: the report's polynomial fit), or ``Kd`` free with the
+    nominal PD loop's cubic factored as ``(s^2 + 2 zeta w_n s + w_n^2)(s + p)`` by coefficient
+    matching (three equalities, exact) and ``zeta >= zeta_min`` or ``zeta = zeta_min``.
 Stability
     is never claimed from samples: the exact check computes the poles.
-
 Extensions
     another formulation (e.g. :mod:`seaopt.robust.mu_nlp`) appends its own variables,
-    parameters, rows and objective through :class:`~seaopt.tuning.nlp_extension.Extension` instead of copying
-    the rows above: one definition of the report's requirements, several users.
+    parameters, rows and objective through :class:`~seaopt.tuning.nlp_extension.Extension`.
 
-The NLP is built once per *structure* (mode, number of scenarios, free or
-viscous load, active requirements, grid sizes). Load inertias, the design
-load, requirement levels and the objective weight are CasADi parameters and
-the bounds are solver arguments, so changing any of them re-solves without
-rebuilding.
+The NLP is built once per *structure* (mode, number of scenarios, free or viscous load, the
+goals' structure, grid size, loop delay). Loads, the design load, goal levels, the weight and
+the sample positions are CasADi parameters and the bounds are solver arguments, so changing
+any of them re-solves without rebuilding.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -70,67 +47,14 @@ import numpy as np
 from ..goals.context import Block, RowBuilder, StartContext
 from ..goals.sampling import BAND_MARGIN, Samples
 from ..loop.damping import DampingFit
-from ..loop.poly import polyadd, polymul
 from ..loop.responses import LoopSpec
 from ..problem import TuningProblem
+from .damping_rows import add_free_damping
 from .nlp_extension import Extension, ExtensionBuilder
 from .status import EFFORT_INFEASIBLE
+from .structure import Mode, NLPStructure, RawSolve
 
 __all__ = ["Mode", "NLPStructure", "TuningNLP", "RawSolve", "EFFORT_INFEASIBLE"]
-
-Mode = Literal["rule", "free"]
-
-
-@dataclass(frozen=True)
-class NLPStructure:
-    """What fixes the shape of the NLP; everything else is a parameter."""
-
-    mode: Mode
-    n_scenarios: int
-    d_l: float
-    goals: tuple[tuple[Any, ...], ...]
-    grid: tuple[float, float, int]
-    damping: Literal["at_least", "equal"]
-    delay: float = 0.0  # baked into the sampled maps as the exact factor e^{-j omega T}
-
-    @staticmethod
-    def of(problem: TuningProblem, mode: Mode, damping: str = "at_least") -> NLPStructure:
-        """Structure of ``problem`` in ``mode``."""
-        g = problem.grid
-        return NLPStructure(
-            mode=mode,
-            n_scenarios=len(problem.loads),
-            d_l=problem.loads[0].d_l,
-            goals=tuple(goal.structure() for goal in problem.requirements),
-            grid=(g.omega_min, g.omega_max, g.points),
-            damping=damping,  # type: ignore[arg-type]
-            delay=problem.loop_delay_s,
-        )
-
-
-@dataclass(frozen=True)
-class RawSolve:
-    """What IPOPT returned for one solve (before any exact check).
-
-    ``multipliers`` maps every named row block to the largest ``|lambda|`` of its rows
-    (0 for an inactive block): which goals bind, and how much they cost.
-    """
-
-    x: np.ndarray
-    Kp: float
-    Kd: float
-    wc: float
-    objective: float
-    return_status: str
-    success: bool
-    iterations: int
-    solve_s: float
-    omega_b: float
-    omega_0: float
-    max_violation: float
-    multipliers: dict[str, float]
-    certificate: str | None = None
-
 
 class TuningNLP:
     """A built CasADi/IPOPT tuning problem that re-solves with new parameters.
@@ -262,13 +186,7 @@ class TuningNLP:
         b.variables.append(_block("Kp", Kp, lambda s: np.array([s.design.Kp])))
         b.variables.append(_block("log_wc", lwc, lambda s: np.array([math.log(s.design.wc)])))
         if st.mode == "free":
-            cubic = ca.vertcat(*(ca.SX.sym(n) for n in ("omega_n", "zeta", "p")))
-            b.variables.append(_block("Kd", Kd, lambda s: np.array([s.design.Kd])))
-            b.variables.append(_block("damping_cubic", cubic,
-                                      lambda s: np.array(_cubic_factors(self.spec, s.design.Kp,
-                                                                        s.design.Kd))))
-            for k, residual in enumerate(self._damping_residuals(Kp, Kd, cubic[0], cubic[1], cubic[2])):
-                b.add(f"damping[{k}]", residual, 0.0, 0.0)
+            add_free_damping(b, self.spec)
         return b
 
     def _objective(self, b: RowBuilder) -> ca.SX:
@@ -287,15 +205,6 @@ class TuningNLP:
         b.add("objective:transparency", b.mag2("H_qly", w0, design) - 1.0, 0.0, 0.0)
         b.add("objective:transparency_band", b.mag2("H_qly", w0 * b.bands[0], design) - 1.0, -math.inf, 0.0)
         return weight / wb + (1.0 - weight) / w0
-
-    def _damping_residuals(self, Kp: ca.SX, Kd: ca.SX, wn: ca.SX, zeta: ca.SX, pole: ca.SX) -> list[ca.SX]:
-        nom = self.spec.nominal
-        chi = polyadd(list(nom.den), polymul(list(nom.torque_num), [Kd, Kp]))
-        lead = chi[0]
-        target = polymul([1.0, 2.0 * zeta * wn, wn * wn], [1.0, pole])
-        # relative residuals of the monic cubic's coefficients
-        return [(chi[k] / lead - target[k]) / (abs(float(nom.den[k] / nom.den[0])) + 1.0)
-                for k in range(1, 4)]
 
     # ------------------------------------------------------------------ parameters and bounds
     def _check_structure(self, problem: TuningProblem) -> None:
@@ -467,14 +376,3 @@ def _block(name: str, expr: ca.SX, start: Any) -> Block:
 
 def _finite(w: float) -> float:
     return w if math.isfinite(w) and w > 0.0 else 10.0
-
-
-def _cubic_factors(spec: LoopSpec, Kp: float, Kd: float) -> tuple[float, float, float]:
-    """``(omega_n, zeta, p)`` of the nominal PD cubic: the least-damped pair and the real pole."""
-    nom = spec.nominal
-    chi = np.asarray(polyadd(list(nom.den), polymul(list(nom.torque_num), [Kd, Kp])), dtype=float)
-    roots = np.roots(chi)
-    order = np.argsort(np.abs(roots.imag) < 1e-9 * np.abs(roots))  # complex pair first
-    pair, real = roots[order[:2]], roots[order[2]]
-    wn = math.sqrt(abs(pair[0] * pair[1]))
-    return wn, float(-(pair[0] + pair[1]).real / (2.0 * wn)), float(-real.real)
