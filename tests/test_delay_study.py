@@ -21,6 +21,7 @@ from seaopt.loop.controller import Design
 from seaopt.loop.metrics import scenario_metrics
 from seaopt.loop.model import Load
 from seaopt.problem import load_problem
+from seaopt.report.delay import delay_study_markdown
 from seaopt.timedomain.delay_study import delay_study
 from seaopt.timedomain.experiments import frf_offset, hold_delay_from_simulation, linear_spec
 from seaopt.timedomain.sampled_loop import (
@@ -159,7 +160,7 @@ def test_delay_aware_design_keeps_its_requirements(problem):
     assert calibrated.design.wc < free.design.wc and calibrated.bandwidth_sim < free.bandwidth_sim
     for o in st.outcomes:
         assert math.isfinite(o.step.overshoot_pct) and o.step.settling_time_s < 1.0
-    md = st.markdown()
+    md = delay_study_markdown(st)
     assert all(o.label in md for o in st.outcomes) and "**violated**" in md
     assert st.to_dict()["outcomes"][-1]["violated"] == []
 

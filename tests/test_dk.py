@@ -20,6 +20,7 @@ import pytest
 
 from seaopt.errors import ValidationError
 from seaopt.loop.systems import state_space_response
+from seaopt.report.dk import dk_result_markdown
 from seaopt.robust.dk import dk_iteration, hinf_bisection
 from seaopt.robust.dk_scaling import fit_scaling, scaled_plant
 from seaopt.robust.mu import mu_bounds
@@ -95,7 +96,7 @@ def test_returned_controller_is_stabilising_and_its_mu_recomputes(distillation_d
     np.testing.assert_allclose(again.peak, distillation_dk.mu_peak, rtol=1e-9)
     table = distillation_dk.table()
     assert len(table) == 3 and set(table[0]) >= {"gamma", "mu_peak", "fit_order", "controller_order"}
-    assert "| 2 " in distillation_dk.markdown()
+    assert "| 2 " in dk_result_markdown(distillation_dk)
     assert distillation_dk.to_dict()["controller_order"] == 22
 
 
@@ -164,4 +165,4 @@ def test_balanced_truncation_is_recorded_with_its_mu():
     reduced_loop = P.lft(res.reduced_controller, 2, 2)
     again = mu_bounds(state_space_response(reduced_loop, 1j * w), [(1, 1), (1, 1), (2, 2)])
     np.testing.assert_allclose(res.reduced_mu.upper, again.upper, rtol=1e-9)
-    assert "Balanced truncation to 4 states" in res.markdown()
+    assert "Balanced truncation to 4 states" in dk_result_markdown(res)

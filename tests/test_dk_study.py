@@ -18,6 +18,7 @@ from seaopt.loop.model import TABLE1, Load
 from seaopt.plots.dk import dk_figures
 from seaopt.problem import load_problem
 from seaopt.references import PREVIOUS_DESIGN
+from seaopt.report.dk import dk_study_markdown
 from seaopt.robust.dk_study import (
     _discretisation_lag,
     _plant_ss,
@@ -92,7 +93,7 @@ def test_tustin_controller_keeps_the_dc_gain(study):
 
 
 def test_report_and_figures(study):
-    text = study.markdown()
+    text = dk_study_markdown(study)
     headings = ("## D-K iteration", "## Exact scenario check", "## Sampled loop", "## Nonlinear simulation")
     for heading in headings:
         assert heading in text

@@ -12,6 +12,7 @@ from seaopt.loop.controller import Design
 from seaopt.plots.mu import mu_figures
 from seaopt.problem import load_problem
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
+from seaopt.report.mu_tables import mu_study_markdown
 from seaopt.robust.interconnection import robust_setup
 from seaopt.robust.mu_analysis import SWEEP, DesignMu, analyse_design
 from seaopt.robust.mu_study import mu_study
@@ -92,7 +93,7 @@ def test_study_table_json_and_figures() -> None:
     assert rows[0] == ["metric", "previous", "report", "PD only"]
     assert all(len(r) == 4 for r in rows)
     assert [d.dob for d in study.designs] == [True, True, False]
-    md = study.markdown()
+    md = mu_study_markdown(study)
     assert "| mu_RP upper peak |" in md and "coverage" in md
     text = json.dumps(study.to_dict(), allow_nan=False)
     assert "mu_rp_upper_peak" in text

@@ -102,7 +102,7 @@ def test_time_domain_section(written, data):
     study = data.time_domain.study
     free = study.outcome("delay-free")
     dm = free.check("delay_margin_s").value
-    assert f"| delay_margin_s (sampled loop, eigenvalues) | >= 1.25 ms | {1e3 * dm:.4g} **violated**" in text
+    assert f"| delay_margin_s (sampled loop) | >= 1.25 ms | {1e3 * dm:.4g} **violated**" in text
     labels = [o["label"] for o in td["delay_study"]["outcomes"]]
     assert labels == ["delay-free", "expected delay", "calibrated"]
     assert td["delay_study"]["outcomes"][-1]["violated"] == []

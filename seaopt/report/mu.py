@@ -7,7 +7,8 @@
 - :func:`mu_section` - the same study as a section of ``seaopt report`` (it reuses the
   report's tunings instead of tuning again).
 
-The studies return data only; their figures are :func:`seaopt.plots.mu.mu_figures` and
+The studies return data only; their text is :func:`seaopt.report.mu_tables.mu_study_markdown` and
+:func:`seaopt.report.dk.dk_study_markdown`, their figures :func:`seaopt.plots.mu.mu_figures` and
 :func:`seaopt.plots.dk.dk_figures` (matplotlib, imported when the figures are made).
 """
 
@@ -22,6 +23,8 @@ from ..evaluate import json_ready
 from ..loop.controller import Design
 from ..problem import TuningProblem
 from .data import Figures, Progress, ReportData, Section
+from .dk import dk_study_markdown
+from .mu_tables import mu_study_markdown
 
 if TYPE_CHECKING:  # the studies are imported when they run; only their types are named here
     from ..robust.mu_lti import ControllerMu
@@ -50,7 +53,7 @@ def _study(problem: TuningProblem, tuned: tuple[Design, Design] | None, synthesi
     progress("mu-analysis of four designs and the mu NLP ...")
     study = mu_study(problem, tuned=tuned)
     optimum = next(d.design for d in study.designs if d.name == "seaopt")
-    md = ["## mu-analysis over the load range", "", study.markdown()]
+    md = ["## mu-analysis over the load range", "", mu_study_markdown(study)]
     data: dict[str, Any] = {"mu": study.to_dict()}
     figures: dict[str, Any] = dict(mu_figures(study))
     if synthesize:
@@ -61,7 +64,7 @@ def _study(problem: TuningProblem, tuned: tuple[Design, Design] | None, synthesi
         progress("D-K mu-synthesis (report section 3.2) ...")
         dk = dk_study(problem, optimum=optimum)
         view = analyse_controller(problem, study.setup, "mu controller", dk.dk.controller)
-        md += ["", "# mu-synthesis by D-K iteration", "", dk.markdown(), "",
+        md += ["", "# mu-synthesis by D-K iteration", "", dk_study_markdown(dk), "",
                "## The mu controller in the analysis above", "", _controller_row(view, study)]
         data["dk"] = dk.to_dict()
         data["dk"]["analysis"] = {"mu_rs_peak": float(view.rs.max()), "mu_rp_upper_peak": view.rp_peak,

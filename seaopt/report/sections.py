@@ -32,6 +32,7 @@ from ..timedomain.sampled_loop import discrete_loop
 from ..tuning.result import TuneResult
 from ..tuning.solve import Tuner
 from .data import Figures, Progress, ReportData, Section, TimeDomainData, TimeDomainOptions
+from .delay import delay_study_markdown
 from .markdown import md_table
 
 __all__ = ["compute_time_domain", "time_domain_section"]
@@ -137,7 +138,7 @@ def _time_domain_markdown(data: ReportData, td: TimeDomainData, figs: Figures) -
         "sampled loop (exact discrete model; delay margin from its eigenvalues) and in the nonlinear "
         "simulation (see seaopt.timedomain.delay_study):",
         "",
-        td.study.markdown(),
+        delay_study_markdown(td.study),
         "",
     ]
     return "\n".join(lines)

@@ -154,6 +154,8 @@ _COLUMNS = ("iteration", "gamma", "mu_peak", "mu_lower_peak", "omega_peak", "fit
 class DKResult:
     """Outcome of :func:`dk_iteration` (physical frequency throughout).
 
+    Data only: its per-iteration table as text is :func:`seaopt.report.dk.dk_result_markdown`.
+
     Attributes
     ----------
     controller : control.StateSpace
@@ -192,22 +194,6 @@ class DKResult:
     def table(self) -> list[dict[str, float]]:
         """One row per iteration (the fields of :class:`DKIterate`)."""
         return [{c: getattr(it, c) for c in _COLUMNS} for it in self.iterations]
-
-    def markdown(self) -> str:
-        """The per-iteration table in Markdown, with the stop reason."""
-        head = ("| it | gamma | mu peak | mu lower | omega_peak [rad/s] | D order | K order | SB10AD calls "
-                "| K route | time [s] |")
-        rows = [head, "|" + "---|" * 10]
-        for it in self.iterations:
-            mark = " *" if it.iteration == self.iterations[self.best].iteration else ""
-            rows.append(f"| {it.iteration}{mark} | {it.gamma:.4f} | {it.mu_peak:.4f} | "
-                        f"{it.mu_lower_peak:.4f} | {it.omega_peak:.4g} | {it.fit_order} | "
-                        f"{it.controller_order} | {it.bisection_steps} | {it.route} | {it.elapsed_s:.1f} |")
-        text = "\n".join(rows) + f"\n\n`*` returned controller; stopped: {self.stop_reason}."
-        if self.reduced_controller is not None and self.reduced_mu is not None:
-            text += (f" Balanced truncation to {self.reduced_controller.nstates} states: mu peak "
-                     f"{self.reduced_mu.peak:.4f}.")
-        return text
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary."""

@@ -120,7 +120,10 @@ class SimulationCheck:
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class DKStudy:
-    """Result of :func:`dk_study`; ``responses`` holds the curves for :func:`seaopt.plots.dk.dk_figures`."""
+    """Result of :func:`dk_study`; ``responses`` holds the curves for :func:`seaopt.plots.dk.dk_figures`.
+
+    Data only: its text is :func:`seaopt.report.dk.dk_study_markdown`.
+    """
 
     dk: DKResult
     weights: DKWeights
@@ -140,42 +143,6 @@ class DKStudy:
     simulations: tuple[SimulationCheck, ...]
     omega: np.ndarray = field(repr=False)
     responses: dict[str, np.ndarray] = field(repr=False)
-
-    def markdown(self) -> str:
-        """Iteration table, exact check, frequency content, discrete and simulated behaviour."""
-        out = ["## D-K iteration", "", self.dk.markdown(), "", "## Exact scenario check (no Pade, no cover)",
-               "", f"Loop delay T = {self.loop_delay_s * 1e3:.3g} ms; robust (every load stable with T): "
-               f"**{self.robust}**.", "",
-               "| I_l [kg m^2] | max Re(pole) [rad/s] | DM [ms] | PM [deg] | crossover [rad/s] | stable "
-               "| max abs(u/r) [dB] |", "|---|---|---|---|---|---|---|"]
-        for c in self.scenarios:
-            load = "nominal" if math.isnan(c.I_l) else f"{c.I_l:.4g}"
-            out.append(f"| {load} | {c.spectral_abscissa:.4g} | {c.delay_margin_s * 1e3:.4g} | "
-                       f"{c.phase_margin_deg:.3g} | {c.crossover:.4g} | {c.stable} | "
-                       f"{c.effort_peak_db:.3g} |")
-        out += ["", "## Frequency content", "",
-                f"Controller order {self.controller_order}; fastest pole {self.fastest_pole_rad_s:.4g} rad/s "
-                f"vs the Nyquist frequency pi/Ts = {self.nyquist_rad_s:.4g} rad/s; |K_y| peaks at "
-                f"{self.k_y_peak_rad_s:.4g} rad/s ({self.k_y_peak_db:.3g} dB), and is "
-                f"{self.k_y_nyquist_db:.3g} dB at pi/Ts.", "",
-                "| design | nominal max abs(u/r) [dB] |", "|---|---|"]
-        out += [f"| {k} | {v:.3g} |" for k, v in self.effort_peaks_db.items()]
-        worst = min(self.scenarios, key=lambda c: c.delay_margin_s)
-        lags = ", ".join(f"{m} {1e3 * v:.3g} ms" for m, v in self.discretisation_lag_s.items())
-        out += ["", "## Sampled loop", "",
-                f"Smallest delay margin {1e3 * worst.delay_margin_s:.4g} ms at {worst.crossover:.4g} rad/s; "
-                f"the sampled loop adds one sample ({1e3 * self.Ts:.3g} ms) per delay sample, the plant's "
-                f"zero-order hold ({0.5e3 * self.Ts:.3g} ms) and the controller discretisation's lag there "
-                f"({lags}).", "",
-                "| discretisation | delay [samples] | I_l [kg m^2] | spectral radius |", "|---|---|---|---|"]
-        out += [f"| {d.method} | {d.delay_samples} | {d.I_l:.4g} | {d.spectral_radius:.8f} |"
-                for d in self.discrete]
-        out += ["", "## Nonlinear simulation (1 N m step, smallest load)", "",
-                "| effects, discretisation | delay [samples] | bounded | max abs(y) [N m] | max abs(u) [N m] "
-                "| saturated [%] | final error [N m] |", "|---|---|---|---|---|---|---|"]
-        out += [f"| {s.label} | {s.delay_samples} | {s.bounded} | {s.y_max:.4g} | {s.u_max:.4g} | "
-                f"{100 * s.saturation_duty:.3g} | {s.final_error:.3g} |" for s in self.simulations]
-        return "\n".join(out)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (no curves)."""

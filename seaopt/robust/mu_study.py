@@ -3,12 +3,13 @@
 :func:`mu_study` analyses the standard designs (or given ones) with
 :func:`seaopt.robust.mu_analysis.analyse_design` - mu, disk worst case, scenario and real-parameter
 views of the load range - and, optionally, solves the mu NLP (:func:`mu_designs`), verifying every design
-with the exact scenario evaluator. :class:`MuStudy` holds the results and renders them: the comparison
-table (:func:`comparison_rows`, :func:`comparison_markdown`) and a JSON-ready summary.
+with the exact scenario evaluator. :class:`MuStudy` holds the results: the comparison table as rows
+(:func:`comparison_rows`) and a JSON-ready summary.
 
 Conservatism numbers: ``mu_RP peak / scenario worst`` and ``disk worst / scenario worst``; for stability,
 the inertia ranges of :class:`~seaopt.robust.mu_analysis.DesignMu`. The study returns data only; its
-figures are :func:`seaopt.plots.mu.mu_figures`.
+text is :func:`seaopt.report.mu_tables.mu_study_markdown` and its figures are
+:func:`seaopt.plots.mu.mu_figures`.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from .mu_analysis import DesignMu, analyse_design
 from .mu_nlp import MuNLP, MuSolve
 from .uncertainty import LoadRange
 
-__all__ = ["MuStudy", "mu_study", "mu_designs", "comparison_rows", "comparison_markdown", "MuDesign"]
+__all__ = ["MuStudy", "mu_study", "mu_designs", "comparison_rows", "MuDesign"]
 
 
 @dataclass(frozen=True)
@@ -131,19 +132,6 @@ class MuStudy:
         """Comparison table: a header row of design names, then one row per metric."""
         return comparison_rows(self.designs, self.evaluations)
 
-    def markdown(self) -> str:
-        """The comparison table and the weight's coverage as Markdown."""
-        w = self.setup.weight
-        head = (f"Uncertainty: I_l in [{self.setup.range.lo:g}, {self.setup.range.hi:g}] kg m^2; model "
-                f"`{self.setup.model}`; multiplicative weight coverage min |W|/envelope = {w.coverage:.4f} "
-                f"(DC end), {w.coverage_ridge:.3f} on the resonance ridge (safety {w.safety:g}).\n\n")
-        verdicts = "".join(f"- mu NLP `{d.use}`: mu_RP {d.solve.mu_peak:.4f} "
-                           f"(sampled {d.solve.gamma:.4f}), IPOPT {d.solve.return_status}, "
-                           f"robust (mu_RP < 1 and every load stable): "
-                           f"{d.robust}, report requirements met: {d.evaluation.feasible}\n"
-                           for d in self.nlp)
-        return head + comparison_markdown(self.rows()) + ("\n" + verdicts if verdicts else "")
-
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary."""
         w = self.setup.weight
@@ -167,20 +155,6 @@ def comparison_rows(designs: tuple[DesignMu, ...], evaluations: tuple[Evaluation
     for label, fn in _ROWS:
         rows.append([label, *[fn(m, e) for m, e in zip(designs, evaluations, strict=True)]])
     return rows
-
-
-def comparison_markdown(rows: list[list[Any]]) -> str:
-    """A Markdown table of :func:`comparison_rows`."""
-    def cell(v: Any) -> str:
-        if isinstance(v, (bool, np.bool_)):
-            return "yes" if v else "no"
-        if isinstance(v, float):
-            return f"{v:.4g}"
-        return str(v)
-
-    lines = ["| " + " | ".join(cell(v) for v in rows[0]) + " |", "|" + "---|" * len(rows[0])]
-    lines += ["| " + " | ".join(cell(v) for v in r) + " |" for r in rows[1:]]
-    return "\n".join(lines) + "\n"
 
 
 def mu_study(problem: TuningProblem, designs: dict[str, Design] | None = None, *,

@@ -154,11 +154,6 @@ def _h1_shape(omega: np.ndarray, H: np.ndarray) -> tuple[float, float, float]:
     return w_b, 20.0 * math.log10(mag[i]), float(omega[i])
 
 
-#: where the discrete-loop values come from (one line for the whole table)
-SOURCE = ("sampled loop (exact linear model): margins from L(e^jwTs), the delay margin by eigenvalues; "
-          "bandwidth and |H_ry| peak from the H1 estimate of the chirp run")
-
-
 def _checks(
     problem: TuningProblem, design: Design, disc: tuple[DiscreteMetrics, ...], bw_sim: float, peak_sim: float
 ) -> tuple[Check, ...]:
@@ -226,6 +221,8 @@ class CalibrationStep:
 class DelayStudy:
     """Delay-free against delay-aware tuning, measured in the sampled loop and the simulation.
 
+    Data only: its text is :func:`seaopt.report.delay.delay_study_markdown`.
+
     Attributes
     ----------
     problem : str
@@ -256,10 +253,6 @@ class DelayStudy:
             if o.label == label:
                 return o
         raise KeyError(label)
-
-    def markdown(self) -> str:
-        """Effective delay, one row per design, the requirements in the discrete loop, the calibration."""
-        return _markdown(self)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (non-finite numbers as strings)."""
@@ -403,97 +396,3 @@ def delay_study(
                       hold_simulated_s=hold_delay_from_simulation(problem, spec, load, seed=seed),
                       outcomes=tuple(outcomes), calibration=steps)
 
-
-# ------------------------------------------------------------------------------ markdown
-
-def _g(x: float, digits: int = 4) -> str:
-    return "-" if math.isnan(x) else ("inf" if math.isinf(x) else f"{x:.{digits}g}")
-
-
-def _ms(x: float) -> str:
-    return _g(1e3 * x)
-
-
-_UNIT_SCALE = {"s": (1e3, "ms")}  # requirement values shown in ms, not s
-
-
-def _check_cell(c: Check) -> str:
-    scale, _ = _UNIT_SCALE.get(c.unit, (1.0, c.unit))
-    return f"{_g(scale * c.value)} {'ok' if c.holds else '**violated**'}"
-
-
-def _design_rows(st: DelayStudy) -> list[str]:
-    rows = ["| design | tuned with T [ms] | effort bound [dB] | K_p | K_d [s] | w_c [rad/s] | tuning | "
-            "continuous DM [ms] / PM [deg] (no delay) | T_eff derived / measured [ms] | sampled DM: "
-            "eigenvalues / crossover [ms] | sampled PM [deg] | sampled effort [dB] | w_b: H1 / sampled "
-            "model [rad/s] | peak H_ry: H1 / sampled model [dB] | step overshoot [%] / settling [ms] | "
-            "disturbance-step peak [%] |", "|" + "---|" * 16]
-    for o in st.outcomes:
-        d, m, e = o.design, o.discrete[0], o.effective
-        dm_x = min(x.delay_margin_s for x in o.discrete)
-        dm_e = min(x.delay_margin_exact_s for x in o.discrete)
-        rows.append(
-            f"| {o.label} | {_ms(o.tuned_delay_s)} | {_g(o.tuned_effort_db)} | {_g(d.Kp)} | {_g(d.Kd)} | "
-            f"{_g(d.wc)} | {o.status} | {_ms(o.continuous_dm_s)} / {_g(o.continuous_pm_deg)} | "
-            f"{_ms(e.derived_s)} / {_ms(e.measured_s)} | {_ms(dm_e)} / {_ms(dm_x)} | "
-            f"{_g(min(x.phase_margin_deg for x in o.discrete))} | "
-            f"{_g(max(x.effort_nominal_db for x in o.discrete))} | "
-            f"{_g(o.bandwidth_sim)} / {_g(m.bandwidth)} | "
-            f"{_g(o.peak_sim_db, 3)} / {_g(m.peak_ry_db, 3)} | {_g(o.step.overshoot_pct, 3)} / "
-            f"{_ms(o.step.settling_time_s)} | {_g(o.disturbance.overshoot_pct, 3)} |")
-    return rows
-
-
-def _check_rows(st: DelayStudy) -> list[str]:
-    names = [c.name for c in st.outcomes[0].checks]
-    rows = ["| requirement (where measured) | limit | " + " | ".join(o.label for o in st.outcomes) + " |",
-            "|" + "---|" * (2 + len(st.outcomes))]
-    for name in names:
-        first = st.outcomes[0].check(name)
-        scale, unit = _UNIT_SCALE.get(first.unit, (1.0, first.unit))
-        limit = "stable" if name == "stable" else f"{'>=' if first.sense == 'min' else '<='} " \
-            f"{_g(scale * first.limit)} {unit}"
-        cells = ["yes" if o.check(name).holds else "**no**" for o in st.outcomes] if name == "stable" \
-            else [_check_cell(o.check(name)) for o in st.outcomes]
-        rows.append(f"| {name} ({first.source}) | {limit} | " + " | ".join(cells) + " |")
-    return rows
-
-
-def _markdown(st: DelayStudy) -> str:
-    sp, e = st.spec, st.outcomes[0].effective
-    out = [
-        f"Simulated loop: Ts = {_ms(sp.Ts)} ms, controller by {sp.method}, {sp.delay_samples} delay "
-        f"sample(s), computation delay {_ms(sp.computation_delay_s)} ms, {sp.plant_model} plant, "
-        f"{sp.friction} friction, noise variances {sp.input_noise_var:g} / {sp.measurement_noise_var:g} "
-        "N^2 m^2 (input / measurement).",
-        "",
-        f"**Effective delay of the discrete implementation.** Hold and delays: T_hold = n Ts + t_c + Ts/2 = "
-        f"{_ms(st.hold_s)} ms; measured on an open-loop simulation (phase slope of the H1 estimate against "
-        f"the continuous plant, 1-200 Hz): {_ms(st.hold_simulated_s)} ms. The discrete controller lags the "
-        f"continuous one (ideal derivative) at the delay-free design's crossover {_g(e.omega_c)} rad/s by "
-        f"T_ctrl = {_ms(e.controller_s)} ms (its derivative is a backward difference: half a sample on the "
-        f"derivative path). Derived T_eff = T_hold + T_ctrl = {_ms(e.derived_s)} ms; measured as the "
-        f"continuous minus the sampled loop's delay margin: {_ms(e.measured_s)} ms.",
-        "",
-        *_design_rows(st),
-        "",
-        "Requirements in the discrete loop (sampled-loop values are the worst over the problem's loads; "
-        "simulated ones at the smallest load, nonlinear simulation with friction and noise; "
-        f"{SOURCE}):",
-        "",
-        *_check_rows(st),
-        "",
-    ]
-    if st.calibration:
-        out += ["Calibration (each step retunes with the delay corrected by the sampled delay-margin "
-                "shortfall and the effort bound by the sampled effort excess):", "",
-                "| step | T [ms] | effort bound [dB] | tuning | K_p | w_c [rad/s] | sampled DM [ms] | "
-                "sampled effort [dB] |", "|" + "---|" * 8]
-        out += [f"| {k} | {_ms(c.delay_s)} | {_g(c.effort_db)} | {c.status} | {_g(c.design.Kp)} | "
-                f"{_g(c.design.wc)} | {_ms(c.dm_discrete_s)} | {_g(c.effort_discrete_db)} |"
-                for k, c in enumerate(st.calibration, 1)]
-        out.append("")
-    verdicts = [f"{o.label}: " + (("violates " + ", ".join(o.violated)) if o.violated
-                                  else "meets every requirement") for o in st.outcomes]
-    out.append("In the discrete loop, " + "; ".join(verdicts) + ".")
-    return "\n".join(out)
