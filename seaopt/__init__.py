@@ -29,6 +29,7 @@ from .tuning.result import TuneResult as TuneResult
 from .tuning.solve import Tuner as Tuner
 from .tuning.solve import tune as tune
 from .tuning.status import CHECK_FAILED as CHECK_FAILED
+from .tuning.status import FEASIBLE as FEASIBLE
 from .tuning.status import INFEASIBLE as INFEASIBLE
 from .tuning.status import OPTIMAL as OPTIMAL
 from .tuning.status import SOLVER_FAILURE as SOLVER_FAILURE
@@ -56,6 +57,7 @@ __all__ = [
     "MAPS",
     "frequency_response",
     "OPTIMAL",
+    "FEASIBLE",
     "INFEASIBLE",
     "SOLVER_FAILURE",
     "CHECK_FAILED",

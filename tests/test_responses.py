@@ -83,7 +83,7 @@ def test_one_frequency_at_a_time_matches_the_grid(spec, name, load, delay):
     assert _rel(one_by_one, grid) < 1e-13
     assert h(np.array([3.0])).shape == (1,) and h(np.array([[3.0]])).shape == (1, 1)
     with np.errstate(invalid="ignore", divide="ignore"):  # a free load is 0/0 -> nan at DC
-        at_dc = frequency_response(spec, name, REPORT, np.array([0.0, 1.0]), load)[:1]
+        at_dc = h(np.array([0.0, 1.0]))[:1]  # the raw formulas (frequency_response puts the limit there)
         assert_allclose(h(np.array([0.0])), at_dc)  # the array path, not a ZeroDivisionError
 
 
@@ -200,3 +200,12 @@ def test_unknown_map_is_rejected():
 def test_design_validation_reaches_evaluators():
     with pytest.raises(ValueError, match="design.wc"):
         Design(Kp=1.0, Kd=0.0, wc=0.0)
+
+
+@pytest.mark.parametrize("name", ["H_ry", "H_dy", "H_ny", "H_ru", "L"])
+def test_frequency_response_at_zero_is_the_dc_limit(name):
+    spec, design, load = SPECS["table1"], Design(Kp=3.0, Kd=0.019, wc=105.4), Load(I_l=0.04)
+    h = frequency_response(spec, name, design, np.array([0.0, 1e-6]), load)
+    assert h[0] == dc_value(spec, name, design, load)  # the limit itself, not 0/0
+    if np.isfinite(h[0]):  # and the response tends to it (H_dy vanishes like s at a free load's DC)
+        assert_allclose(h[1], h[0], rtol=1e-5, atol=1e-8)

@@ -111,7 +111,9 @@ class ControlScenario:
 
     def _margins(self) -> tuple[float, float, float]:
         L = loop_gain_system(self.spec, self.design, self.load)
-        gm, pm, _, wpc, wgc, _ = (np.atleast_1d(v) for v in ct.stability_margins(L, returnall=True))
+        with np.errstate(all="ignore"):  # its polynomial route can overflow for high orders: then the
+            margins = ct.stability_margins(L, returnall=True)  # values disagree and the check says so
+        gm, pm, _, wpc, wgc, _ = (np.atleast_1d(v) for v in margins)
         keep = _in_range(wgc)
         pm, wgc = pm[keep], wgc[keep]
         gm = gm[_in_range(wpc)] if gm.size == wpc.size else gm
@@ -149,8 +151,9 @@ class ControlScenario:
         cl = self.closed_loop()
         if self.spec.delay > 0.0:  # the polynomial margin route is ill-conditioned with the Pade block
             return first_dense_crossing(lambda w: np.abs(channel_response(cl, "y", "r", w)), level)
-        _, _, _, _, wgc, _ = (np.atleast_1d(v) for v in
-                              ct.stability_margins(cl[0, 0] * (1.0 / level), returnall=True))
+        with np.errstate(all="ignore"):  # as in _margins
+            crossing = ct.stability_margins(cl[0, 0] * (1.0 / level), returnall=True)
+        _, _, _, _, wgc, _ = (np.atleast_1d(v) for v in crossing)
         wgc = wgc[_in_range(wgc)]
         return float(np.min(wgc)) if wgc.size else math.nan
 

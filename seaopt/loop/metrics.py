@@ -106,8 +106,21 @@ def crossings(g: Callable[[np.ndarray], np.ndarray], omega: np.ndarray) -> list[
                               options={"xatol": 1e-12})
         if res.fun < 0.0:  # g crosses zero and back between logw[j - 1] and logw[j + 1]
             brackets += [(logw[j - 1], float(res.x)), (float(res.x), logw[j + 1])]
-    out += [math.exp(brentq(h, lo, hi, xtol=1e-13, rtol=1e-13)) for lo, hi in brackets]
+    out += [_root(h, lo, hi) for lo, hi in brackets]
     return sorted(out)
+
+
+def _root(h: Callable[[float], float], lo: float, hi: float) -> float:
+    """The crossing in ``[lo, hi]`` (log frequency) as a frequency [rad/s].
+
+    The bracket comes from vectorised values; a one-frequency call of the same map may round
+    differently, so where it sees no sign change the crossing is within rounding of an end:
+    the end with the smaller ``|h|`` is returned instead of letting Brent's method fail.
+    """
+    a, b = h(lo), h(hi)
+    if a == 0.0 or b == 0.0 or (a > 0.0) == (b > 0.0):
+        return math.exp(lo if abs(a) <= abs(b) else hi)
+    return math.exp(brentq(h, lo, hi, xtol=1e-13, rtol=1e-13))
 
 
 def peak(h: Response, omega: np.ndarray, dc: float, at_infinity: bool = False) -> tuple[float, float]:

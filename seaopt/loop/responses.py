@@ -270,11 +270,18 @@ def frequency_response(
     design : Design
         Tunables.
     omega : array_like
-        Frequencies [rad/s].
+        Frequencies [rad/s], >= 0; at ``omega = 0`` the value is the exact DC limit
+        (:func:`dc_value`), since a free load makes several maps 0/0 there.
     load : Load or None
         Load scenario; ``None`` gives the nominal map (``P = P_n``).
     """
-    return response_function(spec, name, design, load)(omega)
+    w = np.asarray(omega, dtype=float)
+    at_dc = w == 0.0
+    with np.errstate(invalid="ignore", divide="ignore"):  # 0/0 at DC is replaced by the limit below
+        h = np.asarray(response_function(spec, name, design, load)(w), dtype=complex)
+    if np.any(at_dc):
+        h = np.where(at_dc, dc_value(spec, name, design, load), h)
+    return h
 
 
 def response_function(

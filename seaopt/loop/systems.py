@@ -187,8 +187,12 @@ def delay_block(spec: LoopSpec, inp: str, out: str) -> list[ct.StateSpace]:
     """
     if spec.delay <= 0.0:
         return [ct.summing_junction([inp], out, name="delay")]
-    num, den = ct.pade(spec.delay, PADE_ORDER)
-    return [realise([list(num)], list(den), [inp], out, name="delay")]
+    # Pade of the unit delay, then time-scaled (s -> s T): for T = 0.1 ms the coefficients of
+    # pade(T, 8) span 1 ... 1e40 and the balancing of their companion form overflows
+    num, den = ct.pade(1.0, PADE_ORDER)
+    unit = realise([list(num)], list(den), [inp], out, name="delay")
+    return [ct.ss(unit.A / spec.delay, unit.B / spec.delay, unit.C, unit.D, inputs=unit.input_labels,
+                  outputs=unit.output_labels, name="delay")]
 
 
 def _plant_blocks(spec: LoopSpec, load: Load | None) -> list[ct.StateSpace]:

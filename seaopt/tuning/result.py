@@ -15,7 +15,7 @@ from ..evaluate import Evaluation, check_dict, requirement_dict, scenario_dict
 from ..loop.controller import Design
 from .guess import GridGuess, GridPoint
 from .nlp import RawSolve
-from .status import CHECK_FAILED, INFEASIBLE, OPTIMAL, SOLVER_FAILURE, Status
+from .status import CHECK_FAILED, FEASIBLE, INFEASIBLE, OPTIMAL, SOLVER_FAILURE, Status
 
 __all__ = ["SolverInfo", "TuneResult", "Binding", "result_of", "AGREEMENT_RTOL", "ACTIVE_RTOL",
            "ACTIVE_MULTIPLIER"]
@@ -94,6 +94,10 @@ class TuneResult:
         Largest relative difference between sampled and exact values.
     binding : tuple of Binding
         The goals active at the design, with their multipliers.
+    proven : bool
+        ``status == "infeasible"`` rests on an exact bound (a certificate), not on a search.
+    starts_tried : int
+        Starts the NLP was solved from (the first, then restarts from the next best grid points).
     """
 
     problem: str
@@ -109,6 +113,8 @@ class TuneResult:
     sampled: dict[str, tuple[float, float]]
     max_sampling_error: float
     binding: tuple[Binding, ...] = ()
+    proven: bool = False
+    starts_tried: int = 1
 
     def __repr__(self) -> str:
         d = self.design
@@ -145,6 +151,8 @@ class TuneResult:
                 "max_sampling_error": self.max_sampling_error,
             },
             "violated": list(self.violated),
+            "proven": self.proven,
+            "starts_tried": self.starts_tried,
             "binding": [dataclasses.asdict(b) for b in self.binding],
             "scenarios": [scenario_dict(m) for m in ev.scenarios],
             "requirements": [requirement_dict(r) for r in ev.requirements],
@@ -165,44 +173,62 @@ def _binding(raw: RawSolve, ev: Evaluation) -> tuple[Binding, ...]:
 
 
 def result_of(
-    problem: Any, mode: str, raw: RawSolve, ev: Evaluation, info: SolverInfo, guess: GridGuess
+    problem: Any, mode: str, raw: RawSolve, ev: Evaluation, info: SolverInfo, guess: GridGuess, *,
+    from_solve: bool = True, starts_tried: int = 1, locally_infeasible: bool = False,
 ) -> TuneResult:
-    """Seaopt's verdict on a solve (status and message), with the evaluation and the solver's record."""
+    """Seaopt's verdict (status and message) on a design, with its evaluation and the solver's record.
+
+    ``from_solve``: ``ev`` is the design of ``raw``; otherwise it is the best exactly feasible
+    design evaluated during the run (a start point or another solve), returned because the
+    solves did not end at a verified optimum. ``locally_infeasible``: some solve of the run
+    ended in IPOPT's local infeasibility (evidence, with no design evaluated feasible, for
+    "infeasible").
+    """
     dp = ev.design_point
     sampled = {"bandwidth": (raw.omega_b, dp.bandwidth), "w0db": (raw.omega_0, dp.w0db)}
     errors = [abs(a - b) / abs(b) if math.isfinite(b) and b != 0 else math.inf for a, b in sampled.values()]
-    max_err = max(errors)
-    outcome = info.outcome
-    if raw.certificate is not None:
-        status: Status = INFEASIBLE
-        message = "proven infeasible: " + raw.certificate
-    elif outcome != "solved" and ev.feasible:
-        status = SOLVER_FAILURE  # never "infeasible" while a feasible design is in hand
-        message = (f"IPOPT stopped with {raw.return_status}, yet the design returned meets every "
-                   "requirement exactly (feasible, not proven optimal)")
-    elif outcome == "infeasible" or (not ev.feasible and outcome != "solved" and not guess.feasible):
-        status = INFEASIBLE
-        message = ("no design meets the requirements; least-violating design found violates: "
-                   + ", ".join(ev.violated))
-    elif outcome != "solved":
-        status = SOLVER_FAILURE
-        message = f"IPOPT stopped with {raw.return_status}"
-    elif not ev.feasible:
-        status = CHECK_FAILED
-        message = "IPOPT converged but the exact check finds violated: " + ", ".join(ev.violated)
-    elif ev.check is not None and not ev.check.agrees:
-        status = CHECK_FAILED
-        disagree = sorted({c.metric for c in ev.check.disagreements})
-        message = "python-control disagrees on: " + ", ".join(disagree)
-    elif max_err > AGREEMENT_RTOL:
-        status = CHECK_FAILED
-        message = f"sampled and exact values differ by {max_err:.2g} (relative)"
-    else:
-        status = OPTIMAL
-        message = "IPOPT converged; every requirement holds exactly in every scenario"
+    max_err = max(errors) if from_solve else math.nan
+    agrees = ev.check is None or ev.check.agrees
+    # evidence of infeasibility without a certificate: IPOPT's local infeasibility somewhere, or no
+    # grid point meeting the sampled goals, and no design evaluated in the run meeting them exactly
+    searched = locally_infeasible or not guess.feasible
+    outcome = "infeasible" if searched and not ev.feasible and info.outcome != "solved" else info.outcome
+    status, message = _verdict(raw, ev, outcome, max_err, from_solve, agrees, starts_tried)
     ev = dataclasses.replace(ev, kd_source="damping-rule fit" if mode == "rule" else "decision variable")
     return TuneResult(
         problem=problem.name, mode=mode, status=status, message=message, design=ev.design,
         objective=ev.objective, solver=info, initial_guess=guess.best, guess_feasible=guess.feasible,
-        evaluation=ev, sampled=sampled, max_sampling_error=max_err, binding=_binding(raw, ev),
+        evaluation=ev, sampled=sampled, max_sampling_error=max_err,
+        binding=_binding(raw, ev) if from_solve else (), proven=raw.certificate is not None,
+        starts_tried=starts_tried,
     )
+
+
+def _verdict(raw: RawSolve, ev: Evaluation, outcome: str, max_err: float, from_solve: bool, agrees: bool,
+             starts: int) -> tuple[Status, str]:
+    if raw.certificate is not None:
+        return INFEASIBLE, "proven infeasible: " + raw.certificate
+    if not from_solve or (outcome != "solved" and ev.feasible):
+        if ev.feasible and agrees:  # never "infeasible" while a feasible design is in hand
+            how = "from a start point" if not from_solve else f"where IPOPT stopped ({raw.return_status})"
+            return FEASIBLE, (f"no solve ended at a verified optimum ({starts} start(s)); the design "
+                              f"returned, {how}, meets every requirement exactly (not proven optimal)")
+        disagree = sorted({c.metric for c in ev.check.disagreements}) if ev.check else []
+        return CHECK_FAILED, "python-control disagrees on: " + ", ".join(disagree)
+    if not ev.feasible and outcome != "solved":
+        if outcome == "infeasible":
+            return INFEASIBLE, (f"no feasible design found (not proven): from {starts} start(s) IPOPT "
+                                "found the problem locally infeasible or no grid point met the goals, and "
+                                "no design evaluated meets them; least-violating design found violates: "
+                                + ", ".join(ev.violated))
+        return SOLVER_FAILURE, (f"IPOPT stopped with {raw.return_status} from {starts} start(s); "
+                                "no design evaluated meets: " + ", ".join(ev.violated))
+    if not ev.feasible:
+        return CHECK_FAILED, "IPOPT converged but the exact check finds violated: " + ", ".join(ev.violated)
+    if not agrees:
+        assert ev.check is not None
+        disagree = sorted({c.metric for c in ev.check.disagreements})
+        return CHECK_FAILED, "python-control disagrees on: " + ", ".join(disagree)
+    if max_err > AGREEMENT_RTOL:
+        return CHECK_FAILED, f"sampled and exact values differ by {max_err:.2g} (relative)"
+    return OPTIMAL, "IPOPT converged; every requirement holds exactly in every scenario"

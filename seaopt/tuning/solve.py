@@ -12,7 +12,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -32,7 +32,10 @@ from .nlp import Mode, NLPStructure, RawSolve, TuningNLP
 from .result import SolverInfo, TuneResult, result_of
 from .status import IPOPT_STATUS
 
-__all__ = ["Tuner", "tune", "backed_off", "CheckedSolve"]
+__all__ = ["Tuner", "tune", "backed_off", "CheckedSolve", "RESTARTS"]
+
+#: further grid points IPOPT restarts from when the first start ends without a verified optimum
+RESTARTS = 4
 
 
 def backed_off(problem: TuningProblem) -> TuningProblem:
@@ -179,23 +182,65 @@ class Tuner:
         starts: int = 1,
         max_refinements: int = 4,
         check: bool = True,
+        restarts: int = RESTARTS,
     ) -> TuneResult:
         """Solve ``problem``: guess, IPOPT, exact check, exchange or refine. See :func:`tune`."""
         if not isinstance(problem, TuningProblem):
             raise TypeError(f"`problem` must be a TuningProblem (see seaopt.load_problem), "
                             f"got {type(problem).__name__}")
-        t_build, rebuilt = 0.0, False
-        guess = grid_guess(problem, self.kd_of(problem), guess_shape, k=starts)
-        work = problem
-        raws: list[RawSolve] = []
-        refinements = 0
+        guess = grid_guess(problem, self.kd_of(problem), guess_shape, k=starts + restarts)
+        run = _Run()
+        raw, ev = self._attempt(problem, list(guess.starts[:starts]), max_refinements, run)
+        tried, from_solve = starts, True
+        if not _verified(raw, ev) and raw.certificate is None:
+            # never report failure while an exactly feasible design is known: the start points too
+            points = list(guess.starts[starts:])
+            at = {p: evaluate(problem, Design(Kp=p.Kp, Kd=p.Kd, wc=p.wc), check=False) for p in guess.starts}
+            run.evaluations += list(at.values())
+            # restart from exactly feasible grid points first; without one, fewer restarts are worth it
+            points.sort(key=lambda p: not at[p].feasible)
+            budget = restarts if any(at[p].feasible for p in points) else min(restarts, 2)
+            for point in points[:budget]:
+                raw2, ev2 = self._attempt(problem, [point], max_refinements, run)
+                tried += 1
+                if _verified(raw2, ev2) or _pick([ev, ev2]) == 1:
+                    raw, ev = raw2, ev2
+                if _verified(raw, ev):
+                    break
+            feasible = [e for e in run.evaluations if e.feasible]
+            if not _verified(raw, ev) and feasible and not ev.feasible:
+                ev, from_solve = min(feasible, key=lambda e: e.objective), False
+        if check:  # the exact metrics are already computed: only the python-control route is new
+            ev = dataclasses.replace(ev, check=cross_check(problem.spec(), ev.design, problem.loads,
+                                                           ev.scenarios, problem.requirements.goals))
+        info = SolverInfo(
+            name=f"ipopt ({self.mode})",
+            return_status=raw.return_status,
+            outcome=IPOPT_STATUS.get(raw.return_status, "failure"),
+            iterations=raw.iterations,
+            build_s=run.build_s,
+            solve_s=sum(r.solve_s for r in run.raws),
+            solves=len(run.raws),
+            refinements=run.refinements,
+            rebuilt=run.rebuilt,
+        )
+        return result_of(problem, self.mode, raw, ev, info, guess, from_solve=from_solve, starts_tried=tried,
+                         locally_infeasible=run.locally_infeasible)
+
+    def _attempt(self, problem: TuningProblem, points: list[GridPoint], max_refinements: int,
+                 run: _Run) -> tuple[RawSolve, Evaluation]:
+        """Solves from ``points`` with exchanges, then grid doublings while still infeasible."""
+        work, refinements = problem, 0
         while True:
             nlp, built = self.nlp(work)
-            rebuilt |= built
-            t_build += nlp.build_s if built else 0.0
-            solved = self.solve_checked(nlp, work, [self.start(nlp, work, p) for p in guess.starts],
+            run.rebuilt |= built
+            run.build_s += nlp.build_s if built else 0.0
+            solved = self.solve_checked(nlp, work, [self.start(nlp, work, p) for p in points],
                                         max_exchanges=max_refinements - refinements)
-            raws += solved.solves
+            run.raws += solved.solves
+            run.evaluations.append(solved.evaluation)
+            run.locally_infeasible |= any(IPOPT_STATUS.get(r.return_status) == "infeasible"
+                                          for r in solved.solves)
             refinements += solved.exchanges
             raw, ev = solved.raw, solved.evaluation
             if (IPOPT_STATUS.get(raw.return_status) != "solved" or ev.feasible
@@ -207,21 +252,25 @@ class Tuner:
             work = dataclasses.replace(work, grid=Grid(omega_min=g.omega_min, omega_max=g.omega_max,
                                                        points=2 * g.points))
             refinements += 1
-        if check:  # the exact metrics are already computed: only the python-control route is new
-            ev = dataclasses.replace(ev, check=cross_check(problem.spec(), ev.design, problem.loads,
-                                                           ev.scenarios, problem.requirements.goals))
-        info = SolverInfo(
-            name=f"ipopt ({self.mode})",
-            return_status=raw.return_status,
-            outcome=IPOPT_STATUS.get(raw.return_status, "failure"),
-            iterations=raw.iterations,
-            build_s=t_build,
-            solve_s=sum(r.solve_s for r in raws),
-            solves=len(raws),
-            refinements=refinements,
-            rebuilt=rebuilt,
-        )
-        return result_of(problem, self.mode, raw, ev, info, guess)
+        run.refinements += refinements
+        return raw, ev
+
+
+@dataclass
+class _Run:
+    """What one :meth:`Tuner.tune` call has done so far (mutable bookkeeping, local to the call)."""
+
+    raws: list[RawSolve] = field(default_factory=list)
+    evaluations: list[Evaluation] = field(default_factory=list)
+    build_s: float = 0.0
+    refinements: int = 0
+    rebuilt: bool = False
+    locally_infeasible: bool = False  # some solve ended in IPOPT's local infeasibility
+
+
+def _verified(raw: RawSolve, ev: Evaluation) -> bool:
+    """A converged solve whose design the exact check accepts (the cross-check comes later)."""
+    return IPOPT_STATUS.get(raw.return_status) == "solved" and ev.feasible
 
 
 def _pick(evals: list[Evaluation]) -> int:
@@ -243,6 +292,7 @@ def tune(
     starts: int = 1,
     max_refinements: int = 4,
     check: bool = True,
+    restarts: int = RESTARTS,
     ipopt_options: dict[str, Any] | None = None,
 ) -> TuneResult:
     """Tune the PD + DOB controller of ``problem`` (``docs/formulation.md`` section 5).
@@ -264,6 +314,8 @@ def tune(
         Exchanges of samples plus grid doublings the exact check may ask for.
     check : bool
         Cross-check the result with python-control (``"optimal"`` needs it).
+    restarts : int
+        Further grid points to restart from when the first solve ends without a verified optimum.
     ipopt_options : dict, optional
         Extra IPOPT options.
 
@@ -273,4 +325,5 @@ def tune(
         Never ``"optimal"`` for a design the exact check or the cross-check rejects.
     """
     return Tuner(mode=mode, damping=damping, ipopt_options=ipopt_options).tune(
-        problem, guess_shape=guess_shape, starts=starts, max_refinements=max_refinements, check=check)
+        problem, guess_shape=guess_shape, starts=starts, max_refinements=max_refinements, check=check,
+        restarts=restarts)

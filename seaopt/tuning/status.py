@@ -9,20 +9,24 @@ from __future__ import annotations
 
 from typing import Literal
 
-__all__ = ["Status", "OPTIMAL", "INFEASIBLE", "SOLVER_FAILURE", "CHECK_FAILED", "STATUSES",
+__all__ = ["Status", "OPTIMAL", "FEASIBLE", "INFEASIBLE", "SOLVER_FAILURE", "CHECK_FAILED", "STATUSES",
            "IPOPT_STATUS", "EFFORT_INFEASIBLE", "outcome"]
 
-Status = Literal["optimal", "infeasible", "solver_failure", "check_failed"]
+Status = Literal["optimal", "feasible", "infeasible", "solver_failure", "check_failed"]
 
 #: IPOPT converged, every goal holds exactly in every scenario, python-control agrees
 OPTIMAL: Status = "optimal"
-#: no design meets the hard goals (with the evidence in the message)
+#: a design that meets every goal exactly, python-control agreeing, but is not a converged optimum
+#: (the solver failed or converged elsewhere; the best exactly feasible design evaluated is returned)
+FEASIBLE: Status = "feasible"
+#: no design meets the goals: proven by an exact bound (``TuneResult.proven``), or none was found
+#: from any start (the message gives the evidence: starts tried, least-violating design)
 INFEASIBLE: Status = "infeasible"
 #: the NLP solver stopped without converging
 SOLVER_FAILURE: Status = "solver_failure"
 #: the solver converged but the exact check or the cross-check rejects the design
 CHECK_FAILED: Status = "check_failed"
-STATUSES: tuple[Status, ...] = (OPTIMAL, INFEASIBLE, SOLVER_FAILURE, CHECK_FAILED)
+STATUSES: tuple[Status, ...] = (OPTIMAL, FEASIBLE, INFEASIBLE, SOLVER_FAILURE, CHECK_FAILED)
 
 #: return status of a solve that an exact bound shows infeasible before IPOPT runs
 EFFORT_INFEASIBLE = "Effort_Bound_Infeasible"
