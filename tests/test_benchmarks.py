@@ -22,6 +22,7 @@ OUTPUTS = {
     "scaling": ("scaling.md", "scaling.json", "scaling.png"),
     "sweep": ("sweep.md", "sweep.json", "sweep.png"),
     "cli": ("cli.md", "cli.json"),
+    "campaign": ("campaign.md", "campaign.json"),
 }
 
 

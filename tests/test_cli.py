@@ -3,18 +3,21 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import json
 import math
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 from numpy.testing import assert_allclose
 
-from seaopt.cli import main
+import seaopt.cli as cli
+from seaopt.cli import Progress, main
 from seaopt.evaluate import evaluate
 from seaopt.loop.damping import kd_for_damping
 from seaopt.loop.model import TABLE1, lumped_actuator
@@ -40,7 +43,7 @@ def _run(argv: list[str]) -> tuple[int, str, str]:
 @pytest.fixture(scope="module")
 def hinf_json():
     rc, out, err = _run(["evaluate", str(PAPER), *HINF, "--json"])
-    assert rc == 0 and err == ""
+    assert rc == 1 and err == ""  # the previous design misses bandwidth_min on paper.toml
     return json.loads(out)
 
 
@@ -48,14 +51,15 @@ def hinf_json():
 def rule_json():
     rc, out, err = _run(["evaluate", str(PAPER), "--kp", "3", "--wc", "105.4", "--kd-rule", "exact",
                          "--json"])
-    assert rc == 0 and err == ""
+    assert rc == 1 and err == ""  # bandwidth_min again
     return json.loads(out)
 
 
 def test_table_output(capsys):
     rc = main(["evaluate", str(PAPER), *HINF])
     out, err = capsys.readouterr()
-    assert rc == 0
+    assert rc == 1  # bandwidth_min is violated (the table says so)
+    assert "VIOLATED: bandwidth_min" in out
     assert err == ""
     assert "bandwidth" in out
     assert "paper" in out and "given" in out
@@ -118,7 +122,7 @@ def test_kd_from_damping_rule(rule_json):
 
 
 def test_table_names_damping_rule(capsys):
-    assert main(["evaluate", str(PAPER), "--kp", "3", "--wc", "105.4"]) == 0
+    assert main(["evaluate", str(PAPER), "--kp", "3", "--wc", "105.4"]) == 1  # bandwidth_min violated
     assert "damping-rule fit" in capsys.readouterr().out  # the rule tune uses, by default
 
 
@@ -139,13 +143,15 @@ ERRORS = [
     # (id, make problem path, extra arguments, substring of the message)
     ("missing-file", lambda tmp: tmp / "missing.toml", ["--kp", "3", "--wc", "105.4"], "not found"),
     ("bad-problem-file", _bad_file, ["--kp", "3", "--wc", "105.4"], "solver"),
-    ("negative-wc", lambda tmp: PAPER, ["--kp", "3", "--kd", "0.019", "--wc", "-1"], "design.wc"),
-    ("nan-wc", lambda tmp: PAPER, ["--kp", "3", "--kd", "0.019", "--wc", "nan"], "design.wc"),
-    ("negative-wc-rule", lambda tmp: PAPER, ["--kp", "3", "--wc", "-1"], "design.wc"),
-    ("nan-kd", lambda tmp: PAPER, ["--kp", "3", "--kd", "nan", "--wc", "105.4"], "design.Kd"),
-    ("unreachable-damping", lambda tmp: PAPER, ["--kp", "1e6", "--wc", "105.4", "--kd-rule", "exact"],
-     "no K_d"),
-    ("outside-the-fit", lambda tmp: PAPER, ["--kp", "1e6", "--wc", "105.4"], "damping-rule fit's range"),
+    ("negative-wc", lambda tmp: PAPER, ["--kp", "3", "--kd", "0.019", "--wc", "-1"], "--wc"),
+    ("nan-wc", lambda tmp: PAPER, ["--kp", "3", "--kd", "0.019", "--wc", "nan"], "--wc"),
+    ("negative-wc-rule", lambda tmp: PAPER, ["--kp", "3", "--wc", "-1"], "--wc"),
+    ("nan-kd", lambda tmp: PAPER, ["--kp", "3", "--kd", "nan", "--wc", "105.4"], "--kd"),
+    ("negative-kp", lambda tmp: PAPER, ["--kp", "-3", "--wc", "105.4"], "--kp: `design.Kp` must be"),
+    ("missing-wc", lambda tmp: PAPER, ["--kp", "3"], "--wc"),
+    ("kp-beyond-its-range", lambda tmp: PAPER, ["--kp", "1e6", "--wc", "105.4", "--kd-rule", "exact"],
+     "--kp: `design.Kp`"),
+    ("outside-the-fit", lambda tmp: PAPER, ["--kp", "500", "--wc", "105.4"], "damping-rule fit's range"),
     ("empty-load-list", _empty_loads, ["--kp", "3", "--wc", "105.4"], "loads"),
     ("overflowing-wc", lambda tmp: PAPER, ["--kp", "3", "--kd", "0.019", "--wc", "1e200"], "wc"),
 ]
@@ -162,6 +168,158 @@ def test_error_paths(tmp_path, capsys, make, args, phrase):
     assert lines[0].startswith("seaopt: error:")
     assert "Traceback" not in err
     assert phrase in lines[0]
+
+
+FEASIBLE = ["--kp", "4", "--wc", "450"]  # K_d from the rule; every requirement of paper.toml with slack
+
+
+def test_evaluate_exit_status_follows_the_verdicts(monkeypatch):
+    rc, out, err = _run(["evaluate", str(PAPER), *FEASIBLE, "--json"])
+    assert rc == 0 and err == "" and json.loads(out)["feasible"] is True
+    rc, out, _ = _run(["evaluate", str(PAPER), *HINF, "--no-check", "--json"])
+    data = json.loads(out)
+    assert rc == 1 and data["feasible"] is False and data["check"] is None  # violated, checked or not
+
+    real = cli.evaluate
+
+    def disagreeing(*args, **kwargs):
+        ev = real(*args, **kwargs)
+        return dataclasses.replace(ev, check=dataclasses.replace(ev.check, agrees=False))
+
+    monkeypatch.setattr(cli, "evaluate", disagreeing)
+    rc, out, _ = _run(["evaluate", str(PAPER), *FEASIBLE, "--json"])
+    data = json.loads(out)
+    assert rc == 1 and data["feasible"] is True and data["check"]["agrees"] is False
+
+
+def test_exit_status_is_documented():
+    for argv in ([], ["evaluate"], ["tune"], ["simulate"], ["mu"], ["report"]):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out), pytest.raises(SystemExit) as stop:
+            main([*argv, "--help"])
+        assert stop.value.code == 0
+        text = " ".join(out.getvalue().split())
+        assert "exit status: 0 done" in text, argv
+        assert "1 a requirement is violated" in text and "2 bad input" in text
+
+
+SIM = ["simulate", str(PAPER), "--kp", "4.6234", "--wc", "542.25"]
+BAD_ARGUMENTS = [
+    # (id, arguments after the problem, phrase of the one-line message)
+    ("seed-negative", ["--seed", "-1"], "argument --seed: must be an integer in [0, 4294967295], got '-1'"),
+    ("seed-2**32", ["--seed", str(2**32)], "argument --seed: must be an integer in [0, 4294967295]"),
+    ("seed-text", ["--seed", "x"], "argument --seed: must be an integer"),
+    ("duration-zero", ["--duration", "0"], "argument --duration: must be a finite number >= 0.01 s"),
+    ("duration-nan", ["--duration", "nan"], "argument --duration: must be a finite number >= 0.01 s"),
+    ("duration-inf", ["--duration", "inf"], "argument --duration: must be a finite number"),
+    ("delay-negative", ["--delay-samples", "-1"], "argument --delay-samples: must be an integer in [0, "),
+    ("delay-fraction", ["--delay-samples", "1.5"], "argument --delay-samples: must be an integer"),
+    ("kp-negative", ["--kp", "-1"], "--kp: `design.Kp` must be"),
+    ("wc-too-large", ["--wc", "1e8"], "--wc: `design.wc` must be"),
+    ("wc-nan", ["--wc", "nan"], "argument --wc: must be a finite number, got 'nan'"),
+    ("wc-above-nyquist", ["--wc", "2e4"], "--wc must be below pi / Ts = 12566 rad/s"),
+    ("unknown-option", ["--sed", "1"], "unrecognized arguments: --sed 1"),
+]
+
+
+@pytest.mark.parametrize(("args", "phrase"), [b[1:] for b in BAD_ARGUMENTS],
+                         ids=[b[0] for b in BAD_ARGUMENTS])
+def test_simulate_arguments_are_validated_in_one_line(tmp_path, args, phrase):
+    rc, out, err = _run([*SIM, "--out", str(tmp_path / "o"), *args])
+    assert rc == 2 and out == ""
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("seaopt: error:"), err
+    assert phrase in lines[0]
+    assert not (tmp_path / "o").exists()  # refused before anything was written
+
+
+@pytest.mark.parametrize(("args", "phrase"), [
+    (["--duration", "1e9"], "it fits with --duration at most 1"),
+    (["--delay-samples", "1000000"], "it fits with --delay-samples at most 1"),
+    (["--duration", "1e6", "--delay-samples", "100000"], "--duration at most"),
+])
+def test_simulate_over_the_budget_is_refused_with_the_estimate(tmp_path, args, phrase):
+    start = time.perf_counter()
+    rc, out, err = _run([*SIM, "--out", str(tmp_path / "o"), *args])
+    assert time.perf_counter() - start < 10.0  # refused up front: nothing allocated, nothing compiled
+    assert rc == 2 and out == ""
+    line, = err.splitlines()
+    assert "needs an estimated" in line and " GiB and " in line
+    assert "over the budget of 2 GiB and 10 min" in line
+    assert phrase in line
+
+
+def test_largest_within_the_budget_is_accepted():
+    """The limit the refusal names is itself within the budget (and one step beyond is not)."""
+    longest, deepest = cli._limits(1e9, 0)[0], cli._limits(200.0, 10**6)[1]
+    assert 300.0 < longest < 1e9 and 100 < deepest < 10**6
+    cli._check_budget(longest, 0)
+    cli._check_budget(200.0, int(deepest))
+    with pytest.raises(cli.ValidationError, match="budget"):
+        cli._check_budget(200.0, int(deepest) + 1)
+
+
+# --------------------------------------------------------------------------- stage lines
+
+def _lines(err: str) -> list[str]:
+    return [line for line in err.splitlines() if line.startswith("[")]
+
+
+def test_progress_holds_back_the_lines_of_quick_work(capsys):
+    with Progress(after_s=60.0) as progress:
+        progress("stage one ...")
+        progress.done("wrote x")
+    assert capsys.readouterr().err.splitlines() == ["[  0.0 s] wrote x"]  # the final line only
+
+
+def test_progress_shows_held_lines_with_their_times_once_slow(capsys):
+    with Progress(after_s=0.2, heartbeat_s=60.0) as progress:
+        progress("stage one ...")
+        time.sleep(0.5)  # the watcher shows the held line at 0.2 s
+        shown = capsys.readouterr().err
+        progress("stage two ...")
+    assert shown == "[  0.0 s] stage one ...\n"
+    assert capsys.readouterr().err.endswith("s] stage two ...\n")
+
+
+def test_progress_repeats_a_long_silent_stage(capsys):
+    with Progress(after_s=0.0, heartbeat_s=0.3) as progress:
+        progress("long stage ...")
+        time.sleep(1.0)
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0].endswith("] long stage ...")
+    assert len(lines) >= 2 and all(x.endswith("] still: long stage ...") for x in lines[1:])
+
+
+def test_progress_quiet_prints_nothing(capsys):
+    with Progress(quiet=True, after_s=0.0) as progress:
+        progress("stage ...")
+        progress.done("wrote x")
+    assert capsys.readouterr().err == ""
+
+
+def test_tune_stage_lines_and_quiet(monkeypatch):
+    monkeypatch.setattr(cli, "PROGRESS_AFTER_S", 0.0)  # as if tune had taken longer than 2 s
+    rc, out, err = _run(["tune", str(PAPER)])
+    assert rc == 0 and "seaopt" in out
+    lines = _lines(err)
+    assert "grid guess, IPOPT solve, exact check, python-control cross-check" in lines[0]
+    assert "optimal" in lines[1] and "IPOPT iterations" in lines[1]
+    for quiet in (["--quiet"], ["--json"]):
+        rc, _, err = _run(["tune", str(PAPER), *quiet])
+        assert rc == 0 and err == ""
+
+
+def test_simulate_stage_lines(tmp_path, monkeypatch):
+    monkeypatch.setattr(cli, "PROGRESS_AFTER_S", 0.0)
+    rc, _, err = _run([*SIM, "--duration", "2", "--out", str(tmp_path)])
+    assert rc == 0
+    text = "\n".join(_lines(err))
+    for stage in ("chirp 1/4: seaopt (8000 samples)", "chirp 4/4: ideal", "steps and FRF 3/4: PD only",
+                  "figures and simulate.json", "saved"):
+        assert stage in text
+    rc, _, err = _run([*SIM, "--duration", "2", "--out", str(tmp_path), "--quiet"])
+    assert rc == 0 and err == ""
 
 
 def _console_script() -> str:
@@ -264,3 +422,5 @@ def test_mu_writes_summary_json_and_figures(tmp_path):
     assert pngs == ["control_signal.png", "controller_bode.png", "cover.png", "mu.png", "mu_iterations.png"]
     assert all(f"({p})" in text for p in pngs)
     assert "wrote" in err
+    # stage lines with elapsed times, the D-K iterations among them
+    assert "D-K mu-synthesis" in err and "D-K iteration 0: gamma" in err and "] mu figures ..." in err

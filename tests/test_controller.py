@@ -13,6 +13,11 @@ from numpy.testing import assert_allclose
 from seaopt.errors import ValidationError
 from seaopt.loop.controller import (
     BUTTERWORTH2,
+    DESIGN_RANGES,
+    KD_MAX,
+    KP_MAX,
+    WC_MAX,
+    WC_MIN,
     Design,
     QFilter,
     check_proper,
@@ -187,6 +192,40 @@ def test_design_validation(kwargs, field, phrase):
     msg = str(info.value)
     assert f"`{field}`" in msg
     assert phrase in msg
+
+
+DESIGN_OUTSIDE = [("Kp", 1e4), ("Kp", 1e300), ("Kd", 100.0), ("Kd", 1e300), ("wc", 1e7), ("wc", 1e9),
+                  ("wc", 1e-4), ("wc", 1e300)]
+
+
+def test_design_ranges():
+    # docs/ranges.md: where the exact metrics and python-control agree on Table 1
+    assert tuple(DESIGN_RANGES) == ("Kp", "Kd", "wc")
+    assert (KP_MAX, KD_MAX, WC_MIN, WC_MAX) == (1e3, 10.0, 1e-3, 1e6)
+    assert str(DESIGN_RANGES["wc"]) == "in [1e-3, 1e6] rad/s"
+
+
+@pytest.mark.parametrize(("name", "value"), DESIGN_OUTSIDE, ids=[f"{n}={v:g}" for n, v in DESIGN_OUTSIDE])
+def test_design_values_outside_their_range_are_refused(name, value):
+    values = {"Kp": 3.0, "Kd": 0.019, "wc": 105.4, name: value}
+    with pytest.raises(ValidationError) as info:
+        Design(**values)
+    msg = str(info.value)
+    assert "\n" not in msg
+    assert msg == f"`design.{name}` must be {DESIGN_RANGES[name]}, got {value!r}"
+
+
+@pytest.mark.parametrize(("name", "value"), [("Kp", 0.0), ("Kp", 1e3), ("Kd", 0.0), ("Kd", 10.0),
+                                             ("wc", 1e-3), ("wc", 1e6)])
+def test_design_range_ends_are_accepted(name, value):
+    values = {"Kp": 3.0, "Kd": 0.019, "wc": 105.4, name: value}
+    assert getattr(Design(**values), name) == value
+
+
+def test_design_accepts_an_end_up_to_rounding():
+    # the tuner works in log w_c: exp(log(w)) may be an ulp above w
+    for wc in (WC_MIN, WC_MAX, np.nextafter(WC_MAX, math.inf)):
+        assert Design(Kp=0.0, Kd=0.0, wc=math.exp(math.log(wc))).wc == pytest.approx(wc, rel=1e-14)
 
 
 def test_design_is_keyword_only_and_frozen():

@@ -118,11 +118,12 @@ def test_fit_metadata(fit):
 
 
 def test_fit_within_its_max_error_on_check_grid(fit, table1_act):
-    # the fit's own check grid (4 x 81 points over [0, 20]); exact values from kd_for_damping
-    check = np.linspace(0.0, 20.0, 324)
-    for kp in check[[0, 37, 100, 161, 250, 323]]:
-        err = abs(fit(float(kp)) - kd_for_damping(table1_act, float(kp)))
-        assert err <= fit.max_error * (1 + 1e-12)
+    # the fit's own check grid (3 x 41 points over [0, 20]), exact values from kd_for_damping one K_p at
+    # a time: the batched bisection and eigenvalue calls give the same numbers, so max_error is the
+    # maximum here to rounding (measured equal); 1e-12 is rounding, not a fit tolerance
+    check = np.linspace(0.0, 20.0, 3 * 41)
+    errs = [abs(fit(float(kp)) - kd_for_damping(table1_act, float(kp))) for kp in check]
+    assert max(errs) == pytest.approx(fit.max_error, rel=1e-12)
 
 
 @pytest.mark.parametrize("Kp", [3.0, 7.7, 10.25, 16.0])

@@ -120,8 +120,9 @@ def test_sampled_methods_match_python_control(spec_id, method):
     got = dz.discretize(spec, OPT, TS, method).frequency_response(OMEGA)
     # measured max relative difference 9.4e-10 (binomial3, backward_euler), 1e-10 for table1: the
     # polynomial form in z^-1 loses digits to the roots clustered near z = 1 (the state-space
-    # matrices of both routes agree to ~1e-11)
-    np.testing.assert_allclose(got, discrete_response(sysd, OMEGA, TS), rtol=5e-9)
+    # matrices of both routes agree to ~1e-11). Both routes go through LAPACK (expm, ss2tf's
+    # eigenvalues), so that rounding is BLAS-dependent: 1.4e-9 with OPENBLAS_CORETYPE=Sandybridge
+    np.testing.assert_allclose(got, discrete_response(sysd, OMEGA, TS), rtol=2e-8)
 
 
 def test_block_system_is_the_continuous_controller():
@@ -157,7 +158,10 @@ def test_matched_maps_poles_to_exp_p_ts():
     # continuous poles from the physics (roll-off, P_n's zero, 1 - Q = s (s + sqrt2 wc)), not from the code
     p = np.array([-dz.default_omega_d(TS), -TABLE1.k_g / TABLE1.d_mg, -math.sqrt(2) * OPT.wc, 0.0])
     dc = dz.discretize(PAPER, OPT, TS, "matched")
-    np.testing.assert_allclose(_sorted(dc.poles()), _sorted(np.exp(p * TS)), rtol=1e-12)
+    # poles() are np.roots of the z polynomial (LAPACK companion eigenvalues): three roots within 0.18 of
+    # z = 1 have condition numbers up to 2e3, so eps x condition ~ 5e-13 (measured 2.7e-13 here; another
+    # LAPACK/BLAS build rounds differently within that bound)
+    np.testing.assert_allclose(_sorted(dc.poles()), _sorted(np.exp(p * TS)), rtol=1e-11)
     dc = dz.discretize(SPECS["pd_only"], OPT, TS, "matched")
     np.testing.assert_allclose(dc.poles(), [math.exp(-2.0)], rtol=1e-14)  # exp(-omega_d Ts), omega_d = 2/Ts
 

@@ -72,7 +72,10 @@ def test_distillation_dk_reaches_the_published_peak(distillation_dk):
 
     0.03 because the D-scale fits differ (the book's Matlab ``fitmag`` vs a log-magnitude least-squares
     fit here; dkpy's SLICOT fit ends at 1.036): the final peak depends on the fits, the first does not.
-    Three iterations suffice: the book stops after three.
+    Three iterations suffice: the book stops after three. The D steps do not reproduce to rounding
+    either (which suboptimal controller the gamma bisection accepts, and the fit of its scalings, move
+    with BLAS rounding): the third step gave 1.0297 with OpenBLAS's Haswell kernels and 1.0353 with
+    OPENBLAS_CORETYPE=Sandybridge, where the second step's 1.0346 (equal in both) is kept as the best.
     """
     peaks = [it.mu_peak for it in distillation_dk.iterations]
     np.testing.assert_allclose(peaks[0], PUBLISHED_FIRST, rtol=5e-3)

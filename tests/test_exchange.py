@@ -61,7 +61,9 @@ def test_raw_solve_holds_a_dip_between_band_samples(single):
     # the NLP's first crossing is hundreds of rad/s, the exact one is inside the dip
     assert raw.omega_b > 500.0 and ev.design_point.bandwidth < 12.0
     assert ev.violated == ("bandwidth_min",)
-    # every band sample holds the margin (the NLP is right at its samples, to IPOPT's tolerance)
+    # every band sample holds the margin, to IPOPT's accuracy: it relaxes every inequality bound by
+    # bound_relax_factor = 1e-8 (default), so an active band row ends up to ~1e-8 below BAND_MARGIN
+    # (measured -1.1e-8; +1.4e-10 with the factor 0); 1e-7 allows ten times that
     samples = nlp.default_samples()["objective:band"] * raw.omega_b
     assert np.all(_half_power_excess(problem, ev.design, problem.loads[0], samples) >= BAND_MARGIN - 1e-7)
 

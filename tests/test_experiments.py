@@ -8,6 +8,7 @@ Measured (lumped plant, 4 kHz, no noise/friction/saturation/delay, chirp 1 -> 50
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 from pathlib import Path
@@ -107,6 +108,44 @@ def test_cli_simulate(tmp_path, capsys):
     data = json.loads((out / "simulate.json").read_text())
     assert set(data["controllers"]) == {"seaopt", "previous", "PD only", "ideal"}
     assert data["controllers"]["seaopt"]["delay_s"] == pytest.approx(2.5e-4)
+
+
+def test_cli_simulate_reports_a_diverged_loop(tmp_path, capsys):
+    """10 samples (2.5 ms) of delay destabilise three of the four loops: said once, no absurd metric."""
+    rc = main(["simulate", str(PAPER), "--kp", "4.6234", "--wc", "542.25", "--duration", "1",
+               "--delay-samples", "10", "--out", str(tmp_path), "--quiet"])
+    stdout, err = capsys.readouterr()
+    assert rc == 1
+    line, = err.splitlines()
+    assert line.startswith("seaopt: the closed loop diverged for seaopt (its chirp run at t = ")
+    assert "previous (its chirp run" in line and "PD only (its chirp run" in line and "ideal" not in line
+    rows = {r.split()[0]: r for r in stdout.splitlines()[2:]}
+    for name in ("seaopt", "previous", "PD"):
+        assert "diverged (its chirp run at t = " in rows[name]
+    assert "diverged" not in rows["ideal"]  # no delay: the ideal loop is stable
+    numbers = []
+    for token in " ".join(stdout.splitlines()[2:]).split():
+        with contextlib.suppress(ValueError):
+            numbers.append(abs(float(token)))
+    assert numbers and max(numbers) < 1e3  # times and the ideal loop's metrics only
+    data = json.loads((tmp_path / "simulate.json").read_text())
+    assert data["diverged"] is True
+    seaopt = data["controllers"]["seaopt"]
+    assert [d["run"] for d in seaopt["diverged"]] == ["chirp", "reference step", "disturbance step"]
+    assert seaopt["step_reference"] == {"overshoot_pct": None, "settling_time_s": None,
+                                        "steady_state_error": None}
+    assert seaopt["frf_error"] is None and data["controllers"]["ideal"]["diverged"] == []
+    assert (tmp_path / "chirp_window.png").exists() and not (tmp_path / "frf.png").exists()
+
+
+def test_chirp_experiment_progress_and_budget(problem):
+    lines: list[str] = []
+    spec = ideal_spec(SimulationSpec())
+    chirp_experiment(problem, {"a": (OPTIMUM, None), "b": (OPTIMUM, None)}, spec, duration=0.5,
+                     progress=lines.append)
+    assert lines == ["chirp 1/2: a (2000 samples) ...", "chirp 2/2: b (2000 samples) ..."]
+    with pytest.raises(ValidationError, match=r"chirp experiment of 4 runs of .* over the budget"):
+        chirp_experiment(problem, comparison_designs(OPTIMUM, spec), spec, duration=1e9)  # 29 TiB before
 
 
 def test_cli_simulate_bad_file(tmp_path, capsys):

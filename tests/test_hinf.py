@@ -101,8 +101,11 @@ def test_refinement_resolves_the_peak_and_does_not_increase_it(design):
     first, last = design.history[0], design.history[-1]
     assert 1 <= design.refinements <= 5 and design.converged
     assert last.peak <= first.peak + 1e-12
-    for step in design.history:  # sampled gamma is a lower bound of the exact peak
-        assert step.gamma <= step.peak * (1 + 1e-12)
+    # the sampled maximum is a lower bound of the exact peak, but gamma is IPOPT's variable: at tol 1e-12
+    # the barrier keeps gamma^2 above the active samples by ~tol / multiplier (measured 2e-13 relative in
+    # the last solve, varying with the iterates), so allow hinf_dob_design's refine_rtol of 1e-10
+    for step in design.history:
+        assert step.gamma <= step.peak * (1 + 1e-10)
     assert last.peak == pytest.approx(last.gamma, rel=1e-10)
     assert design.wc_change < 1e-8
     assert last.n_grid > first.n_grid
@@ -114,10 +117,13 @@ def test_column_reading_route():
     # 400 points per decade, run once while writing this test. The column minimum is smooth, not a kink:
     # refinement converges only linearly, so two re-solves leave route (a) 2e-3 off (99.93 rad/s)
     assert res.wc == pytest.approx(100.1304, rel=5e-3)
-    # route (b) minimises scipy's H-infinity norm, which bisects to a relative tolerance of 1e-6; near a
+    # route (b) minimises python-control's Hamiltonian-bisection norm (tol=1e-12, but its imaginary-axis
+    # test is isclose(re, 0) with atol 1e-8 on LAPACK eigenvalues: ~1e-8 relative at worst); near a
     # smooth minimum a value error eps moves the argmin by O(sqrt(eps)), so its location is known to
-    # about 1e-3 (two machines gave 100.1304 and 100.1305), its value to the norm's own tolerance
+    # about 1e-3 (two machines gave 100.1304 and 100.1305), its value to the norm's own accuracy
     assert res.control_wc == pytest.approx(100.1304, rel=2e-3)
+    # res.peak is route (a)'s exact peak at its wc, 2e-3 off the smooth minimum: above it by curvature x
+    # (2e-3)^2, measured 5.1e-6 (an offset of the grid sequence, not noise: IPOPT's wc moves it < 1e-8)
     assert res.peak == pytest.approx(1.0502862, rel=1e-5)
     assert res.refinements == 2 and not res.converged and not res.success
 
@@ -193,9 +199,11 @@ def test_full_order_closed_loop_rebuilt_from_controller(full):
     cost = np.sqrt(np.abs(WS * S) ** 2 + np.abs(p.w2 * K * S) ** 2 + np.abs(WT * G * K * S) ** 2)
     assert np.max(cost) == pytest.approx(full.gamma, rel=1e-3)
     # K has a zero at -eps cancelling G's almost integrator; evaluating K near it loses digits
-    # (3.6e-5 relative at 0.01 rad/s), so compare Q = G K S pointwise from 1 rad/s up
+    # (3.6e-5 relative at 0.01 rad/s), so compare Q = G K S pointwise from 1 rad/s up. At 1 rad/s that
+    # loss is still 1e-7: it scales with the conditioning of SB10AD's realisation of K (LAPACK Riccati
+    # solutions, BLAS-dependent): measured 0.9e-7 ... 3.6e-7 with three OPENBLAS_CORETYPE kernel sets
     high = w >= 1.0
-    np.testing.assert_allclose(full.q(s[high]).ravel(), (G * K * S)[high], rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(full.q(s[high]).ravel(), (G * K * S)[high], rtol=1e-5, atol=1e-12)
 
 
 def test_mixsyn_answer_is_recorded_not_trusted(full):

@@ -181,6 +181,7 @@ def test_transparency_crossover_independent_of_load():
     spec = lumped_spec()
     a = scenario_metrics(spec, REPORT_DESIGN, Load(I_l=0.04)).w0db
     b = scenario_metrics(spec, REPORT_DESIGN, Load(I_l=10.0)).w0db
+    # exact, although root-found: h_qly never reads the load, so Brent's method sees identical values
     assert a == b
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -11,13 +12,19 @@ from numpy.testing import assert_allclose
 
 from seaopt.errors import SeaoptError, ValidationError
 from seaopt.loop.model import (
+    LOAD_RANGES,
+    LOAD_TIME_CONSTANT_MAX,
+    PLANT_RANGES,
     TABLE1,
     Load,
+    ParamRange,
     SEAParams,
     alphas,
+    check_load_friction,
     loaded_plant,
     log_spaced_loads,
     lumped_actuator,
+    short,
     three_body_actuator,
     three_body_state_space,
 )
@@ -434,3 +441,139 @@ def test_load_validation(kwargs, field):
 
 def test_load_defaults_to_free():
     assert Load(I_l=0.04).d_l == 0.0
+
+
+# --------------------------------------------------------------------------- ranges (docs/ranges.md)
+
+
+def _outside(r: ParamRange) -> list[float]:
+    """Values just outside ``r`` (a decade beyond each end, a tiny positive value if 0 is separate)."""
+    out = [r.hi * 10.0, 1e300]
+    if r.lo > 0.0:
+        out.append(r.lo / 10.0)
+    return out
+
+
+PLANT_OUTSIDE = [(n, v) for n, r in PLANT_RANGES.items() for v in _outside(r)]
+PLANT_ENDS = [(n, v) for n, r in PLANT_RANGES.items() for v in (r.lo, r.hi) + ((0.0,) if r.zero else ())]
+
+
+def test_every_plant_field_has_a_range():
+    assert tuple(PLANT_RANGES) == SEAParams.field_names()
+
+
+def test_ranges_widen_the_published_actuators_by_three_decades():
+    # docs/ranges.md: the span of /work/shared/data/actuators.toml (lumped: I_m + I_g, d_m + d_g),
+    # three decades either side, except the two ends the python-control measurement cut
+    published = {"n": (50, 160), "k_tau": (0.0236, 0.078), "I_m": (0.0295, 2.2084), "d_m": (0.8596, 8.8233),
+                 "d_mg": (80.0, 300.0), "k_g": (6700.0, 32000.0), "k_b": (5714.0, 21000.0),
+                 "d_cm": (3.54, 3.54)}
+    cut = {("I_m", "hi"), ("k_b", "hi")}
+    for name, (lo, hi) in published.items():
+        r = PLANT_RANGES[name]
+        assert r.lo <= lo / 1e3, name
+        if (name, "hi") in cut:  # still above every published actuator, but less than three decades
+            assert r.contains(hi) and r.hi < hi * 1e3, name
+        else:
+            assert r.hi >= hi * 1e3, name
+
+
+@pytest.mark.parametrize(("name", "value"), PLANT_OUTSIDE, ids=[f"{n}={v:g}" for n, v in PLANT_OUTSIDE])
+def test_plant_values_outside_their_range_are_refused(name, value):
+    with pytest.raises(ValidationError) as info:
+        _table1_with(**{name: value})
+    msg = str(info.value)
+    assert "\n" not in msg  # one line, as the CLI prints it
+    assert msg.startswith(f"`plant.{name}` must be ")
+    assert str(PLANT_RANGES[name]) in msg and msg.endswith(f"got {value!r}")
+
+
+@pytest.mark.parametrize(("name", "value"), PLANT_ENDS, ids=[f"{n}={v:g}" for n, v in PLANT_ENDS])
+def test_plant_range_ends_are_accepted(name, value):
+    assert getattr(_table1_with(**{name: value}), name) == value
+
+
+def test_huge_stiffness_message():
+    # the message the problem file's user sees for `k_g = 1e300`
+    with pytest.raises(ValidationError) as info:
+        _table1_with(k_g=1e300)
+    assert str(info.value) == "`plant.k_g` must be in [1, 1e8] N m/rad, got 1e+300"
+
+
+@pytest.mark.parametrize(("name", "value", "phrase"), [
+    ("d_mg", 1e-8, "must be 0 or in [0.01, 1e6] N m s/rad"),  # a tiny damping: use 0
+    ("d_gl", -1.0, "must be >= 0 (0 or in [0.01, 1e4] N m s/rad)"),
+    ("I_m", 0.0, "must be positive (in [1e-5, 1e3] kg m^2)"),
+    ("d_m", 2e4, "must be in [0, 1e4] N m s/rad"),
+    ("n", "80", "must be a real number (in [0.01, 1e6])"),
+])
+def test_range_messages(name, value, phrase):
+    with pytest.raises(ValidationError, match=re.escape(phrase)):
+        _table1_with(**{name: value})
+
+
+@pytest.mark.parametrize(("r", "text"), [
+    (ParamRange(1.0, 1e8, "N m/rad"), "in [1, 1e8] N m/rad"),
+    (ParamRange(1e-2, 1e6, "N m s/rad", zero=True), "0 or in [0.01, 1e6] N m s/rad"),
+    (ParamRange(0.0, 1e3, "-"), "in [0, 1e3]"),
+])
+def test_param_range_text(r, text):
+    assert str(r) == text
+
+
+def test_param_range_ends_allow_rounding():
+    # a solver working in log w_c returns exp(log(end)), one ulp off the end
+    r = ParamRange(1e-3, 1e6, "rad/s")
+    assert r.contains(math.exp(math.log(1e-3))) and r.contains(math.exp(math.log(1e6)))
+    assert r.contains(1e6 * (1 + 1e-15)) and not r.contains(1e6 * (1 + 1e-9))
+    assert not r.contains(0.0) and ParamRange(0.0, 1.0, "-").contains(0.0)
+
+
+def test_param_range_reason_is_appended():
+    with pytest.raises(ValidationError, match=r"got 5\.0 \(because\)$"):
+        ParamRange(0.0, 1.0, "-").check("x", "y", 5.0, "because")
+
+
+def test_short_numbers():
+    assert [short(v) for v in (1e8, 1e-3, 0.01, 1500.0, -1e6)] == ["1e8", "1e-3", "0.01", "1500", "-1e6"]
+
+
+LOAD_OUTSIDE = [("I_l", 1e-6), ("I_l", 1e6), ("I_l", 1e300), ("d_l", 1e5), ("d_l", 1e300)]
+
+
+@pytest.mark.parametrize(("name", "value"), LOAD_OUTSIDE)
+def test_load_values_outside_their_range_are_refused(name, value):
+    kwargs = {"I_l": 0.04, name: value}
+    with pytest.raises(ValidationError) as info:
+        Load(**kwargs)
+    msg = str(info.value)
+    assert "\n" not in msg and msg.startswith(f"`loads.{name}` must be ") and str(LOAD_RANGES[name]) in msg
+
+
+@pytest.mark.parametrize("kwargs", [{"I_l": 1e-5}, {"I_l": 1e5}, {"I_l": 0.04, "d_l": 1e4}])
+def test_load_range_ends_are_accepted(kwargs):
+    assert Load(**kwargs).I_l == kwargs["I_l"]
+
+
+@pytest.mark.parametrize("I_l", [1e-5, 0.04, 10.0, 1e5])
+def test_load_friction_time_constant(I_l):
+    least = (I_l + TABLE1.I_m) / LOAD_TIME_CONSTANT_MAX
+    check_load_friction(TABLE1, Load(I_l=I_l, d_l=least))  # at the limit
+    check_load_friction(TABLE1, Load(I_l=I_l))  # a free load is exact
+    with pytest.raises(ValidationError) as info:
+        check_load_friction(TABLE1, Load(I_l=I_l, d_l=least / 3.0))
+    msg = str(info.value)
+    assert msg.startswith("`loads.d_l` must be 0 or at least") and f"{least:.4g} N m s/rad" in msg
+    assert "\n" not in msg
+
+
+@pytest.mark.parametrize("num", [7.0, "7", True, None])
+def test_log_spaced_loads_count_must_be_an_integer(num):
+    with pytest.raises(ValidationError, match=r"`loads\.count` must be an integer"):
+        log_spaced_loads(0.04, 10.0, num)
+
+
+@pytest.mark.parametrize(("lo", "hi", "field"), [(1e-6, 1.0, "I_l_min"), (0.04, 1e6, "I_l_max")])
+def test_log_spaced_loads_ends_in_range(lo, hi, field):
+    with pytest.raises(ValidationError, match=rf"`loads\.{field}` must be in \[1e-5, 1e5\] kg m\^2"):
+        log_spaced_loads(lo, hi, 3)

@@ -188,6 +188,8 @@ def test_coarse_grid_peak_is_refined() -> None:
     nlp = MuNLP(PROBLEM, SETUP, "peak", fit=FIT, requirements=False, points=10)
     r = nlp.solve(*nlp.grid_start((3, 3)))
     assert r.refinements >= 1
+    # MuNLP.solve's own stopping rule, so this says the refinement converged rather than ran out of
+    # slots: one refinement leaves 8.2e-5 (the same with every OpenBLAS kernel set tried)
     assert r.mu_peak <= r.gamma * (1.0 + 1e-4) + 1e-9
     assert dense_mu_peak(PROBLEM, SETUP, r.design)[0] == pytest.approx(r.mu_peak, rel=1e-12)
 

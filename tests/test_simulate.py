@@ -6,6 +6,7 @@ import dataclasses
 import importlib
 import math
 import time
+from pathlib import Path
 
 import control as ct
 import numpy as np
@@ -20,6 +21,7 @@ from seaopt.references import PREVIOUS_DESIGN
 from seaopt.timedomain import sim_stepping as stepping
 from seaopt.timedomain.discretize import discretize
 from seaopt.timedomain.signals import chirp, step, step_metrics, time_grid
+from seaopt.timedomain.sim_budget import SimulationBudget
 from seaopt.timedomain.sim_plant import lumped_state_space
 from seaopt.timedomain.simulate import SimulationSpec, simulate
 
@@ -302,3 +304,77 @@ def test_general_controller_at_another_sample_time_is_rejected():
                                     Dc=np.array([[1.0, 0.0]]), Ts=1e-3)
     with pytest.raises(ValidationError, match="controller.Ts"):
         simulate(TABLE1, ctrl, SimulationSpec(), np.ones(10), load=LOAD, progress=False)
+
+
+# ----------------------------------------------------------------------- divergence and budget
+
+#: positive feedback u = r + 20 y_m: a DC loop gain of 20 I_l / (I_m + I_l) = 2.4, a real unstable pole
+RUNAWAY = sim.ControllerStateSpace(Ac=np.zeros((0, 0)), Bc=np.zeros((0, 2)), Cc=np.zeros((1, 0)),
+                                   Dc=np.array([[1.0, 20.0]]), Ts=2.5e-4)
+
+
+def test_a_diverging_loop_is_flagged_and_stopped():
+    spec = SimulationSpec(**QUIET)
+    t = time_grid(10.0, spec.Ts)  # 40,000 samples: eight chunks, of which only the first is run
+    res = simulate(TABLE1, RUNAWAY, spec, step(t, 1.0, 0.001), load=LOAD, progress=False)
+    assert res.diverged and res.diverged_at_s < 0.1
+    assert "the closed loop diverged at t = " in res.message and "exceeds" in res.message
+    k = int(round(res.diverged_at_s / spec.Ts))
+    bound = sim.DIVERGENCE_FACTOR * 1.0  # the reference's 1 N m: no noise, no friction
+    assert abs(res.y[k]) > bound >= np.max(np.abs(res.y[:k]))  # the first sample beyond the bound
+    assert np.all(np.isnan(res.y[stepping.CHUNK :]))  # the chunks after it are not simulated
+    m = step_metrics(res)
+    assert all(math.isnan(v) for v in (m.overshoot_pct, m.settling_time_s, m.steady_state_error))
+
+
+def test_a_value_that_is_no_longer_finite_is_divergence():
+    t = np.arange(5) * 2.5e-4
+    cols = {"y": np.array([0.0, 1.0, 2.0, 3.0, 4.0]), "u": np.array([0.0, 1.0, np.inf, np.nan, np.nan])}
+    at, message = sim._divergence(t, cols, 1e3, "closed loop")
+    assert at == t[2] and message == "the closed loop diverged at t = 0.0005 s: a signal is no longer finite"
+    at, message = sim._divergence(t, {"y": cols["y"]}, 1e3, "closed loop")
+    assert math.isnan(at) and message == ""
+
+
+@pytest.mark.parametrize("n", [4, 5])
+def test_divergence_agrees_with_the_exact_sampled_loop(n):
+    """The report's optimum is stable in the sampled loop with 4 delay samples, unstable with 5."""
+    from seaopt.problem import load_problem
+    from seaopt.timedomain.sampled_loop import discrete_loop
+
+    problem = load_problem(Path(__file__).parent.parent / "problems" / "paper.toml")  # Table 1, I_l = 0.04
+    spec = SimulationSpec(delay_samples=n)
+    res = simulate(problem, PAPER, spec, chirp(time_grid(5.0, spec.Ts), T=5.0), load=LOAD, progress=False)
+    stable = discrete_loop(problem, PAPER, spec, LOAD).stable()
+    assert res.diverged is (not stable) and stable is (n == 4)
+    assert (res.message != "") is res.diverged
+    if stable:  # far below the bound (1000 x the 10 N m chirp and more), though close to instability
+        assert np.max(np.abs(res.y)) < 0.1 * sim.DIVERGENCE_FACTOR * 10.0
+
+
+def test_runs_over_the_budget_are_refused_before_compiling(monkeypatch):
+    def no_compiling(*args):
+        raise AssertionError("compiled a run over the budget")
+
+    monkeypatch.setattr(sim, "chunk_function", no_compiling)
+    with pytest.raises(ValidationError, match=r"1000000-sample delay line needs an estimated .* GiB"):
+        simulate(TABLE1, PAPER, SimulationSpec(delay_samples=10**6), np.zeros(10), load=LOAD)
+    tiny = SimulationBudget(memory_gib=1e-6, time_s=600.0)
+    with pytest.raises(ValidationError, match="over the budget of 1e-06 GiB and 10 min"):
+        simulate(TABLE1, PAPER, SimulationSpec(), np.zeros(10), load=LOAD, budget=tiny)
+
+
+def test_the_cost_model_covers_what_a_run_keeps():
+    from seaopt.timedomain import sim_budget as budget
+
+    spec = SimulationSpec(**QUIET)
+    res = simulate(TABLE1, PAPER, spec, np.zeros(20_000), load=LOAD, progress=False, budget=None)
+    kept = sum(v.nbytes for v in vars(res).values() if isinstance(v, np.ndarray))
+    assert budget.run_cost(res.t.size, held=True).memory_bytes >= kept
+    assert budget.run_cost(res.t.size).memory_bytes > budget.run_cost(res.t.size, held=True).memory_bytes
+    # linear in both sizes: twice the samples, twice the arrays; the delay line costs stepping time
+    assert budget.run_cost(2000).memory_bytes == 2 * budget.run_cost(1000).memory_bytes
+    assert budget.run_cost(1000, 100).time_s > budget.run_cost(1000).time_s
+    assert budget.compile_cost(1000).memory_gib > 0.3  # measured: +405 MiB for a 1000-sample line
+    with pytest.raises(ValidationError, match="SimulationBudget.time_s"):
+        budget.SimulationBudget(time_s=0.0)

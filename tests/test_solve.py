@@ -164,7 +164,9 @@ def test_modes_agree(paper):
     assert abs(rule.design.Kd - kd_for_damping(paper.spec().nominal, rule.design.Kp)) <= fit.max_error
     assert rule.objective == pytest.approx(equal.objective, rel=1e-2)
     assert rule.design.Kp == pytest.approx(equal.design.Kp, rel=1e-3)
-    # damping >= 0.875 relaxes damping = 0.875: never worse
+    # damping >= 0.875 relaxes damping = 0.875: never worse, to the accuracy of two IPOPT optima (tol 1e-10):
+    # measured 5.6e-10 better, but 3.0e-10 worse with bound_relax_factor = 0 (IPOPT's default 1e-8 bound
+    # relaxation favours the inequality), so 1e-9 is three times the solves' own disagreement
     assert at_least.objective <= equal.objective * (1 + 1e-9)
 
 

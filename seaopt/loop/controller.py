@@ -18,11 +18,16 @@ from typing import Any, Literal
 import numpy as np
 
 from ..errors import ValidationError
-from .model import Actuator, check_nonnegative, check_positive
+from .model import Actuator, ParamRange
 from .poly import Coeffs, real_coeffs
 
 __all__ = [
     "Design",
+    "DESIGN_RANGES",
+    "KP_MAX",
+    "KD_MAX",
+    "WC_MIN",
+    "WC_MAX",
     "QFilter",
     "BUTTERWORTH2",
     "NO_DOB",
@@ -33,22 +38,46 @@ __all__ = [
 
 FilterKind = Literal["butterworth", "binomial", "none"]
 
-#: largest DOB cut-off accepted [rad/s]: the top of the exact metrics' frequency range
-WC_MAX = 1e7
+# The ranges of the tunables (docs/ranges.md): the published designs and bounds (K_p <= 20,
+# K_d <= 0.2 s, w_c 105 ... 9100 rad/s) widened, cut where the exact metrics and python-control
+# disagree on Table 1 with the other two tunables at the previous design (3, 0.019 s, 105.4 rad/s).
+
+#: largest proportional gain [-]: the cross-check agrees up to 1e5, but the damping rule (K_d <= 1 s)
+#: has no solution on Table 1 above K_p = 6500, and a bound of 1e4 makes its fit fail
+KP_MAX = 1e3
+#: largest derivative gain [s]: at 56 s the DC gain and the spectral abscissa disagree
+KD_MAX = 10.0
+#: smallest DOB cut-off [rad/s]: the bottom of the exact metrics' range (disagree at 3e-4)
+WC_MIN = 1e-3
+#: largest DOB cut-off [rad/s]: above, Q's poles near the top of the metrics' range 1e7 rad/s
+#: (python-control's bandwidth is lost at 1.8e6)
+WC_MAX = 1e6
+
+#: allowed value of every :class:`Design` field
+DESIGN_RANGES: dict[str, ParamRange] = {
+    "Kp": ParamRange(0.0, KP_MAX, "-"),
+    "Kd": ParamRange(0.0, KD_MAX, "s"),
+    "wc": ParamRange(WC_MIN, WC_MAX, "rad/s"),
+}
 
 
 @dataclass(frozen=True, kw_only=True)
 class Design:
-    """Controller tunables.
+    """Controller tunables, each in its range (:data:`DESIGN_RANGES`, docs/ranges.md).
 
     Parameters
     ----------
     Kp : float
-        Proportional gain on the torque error [-], >= 0.
+        Proportional gain on the torque error [-], in [0, 1e3].
     Kd : float
-        Derivative gain on the measured torque [s], >= 0.
+        Derivative gain on the measured torque [s], in [0, 10].
     wc : float
-        Cut-off frequency of the DOB filter ``Q`` [rad/s], in ``(0, 1e7]``.
+        Cut-off frequency of the DOB filter ``Q`` [rad/s], in [1e-3, 1e6].
+
+    Raises
+    ------
+    ValidationError
+        If a value is not a finite real number in its range; the message names ``design.<field>``.
     """
 
     Kp: float
@@ -56,12 +85,8 @@ class Design:
     wc: float
 
     def __post_init__(self) -> None:
-        check_nonnegative("design", "Kp", self.Kp, "-")
-        check_nonnegative("design", "Kd", self.Kd, "s")
-        check_positive("design", "wc", self.wc, "rad/s")
-        if self.wc > WC_MAX:
-            # the exact metrics search crossings up to 1e7 rad/s; beyond, Q's coefficients lose meaning
-            raise ValidationError(f"`design.wc` must be in (0, {WC_MAX:g}] rad/s, got {self.wc!r}")
+        for name, allowed in DESIGN_RANGES.items():
+            allowed.check("design", name, getattr(self, name))
 
     def as_dict(self) -> dict[str, float]:
         """``{"Kp": ..., "Kd": ..., "wc": ...}``."""

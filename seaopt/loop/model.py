@@ -25,9 +25,14 @@ from ..errors import ValidationError
 from .poly import Coeffs, polyadd, polymul, polyscale
 
 __all__ = [
+    "ParamRange",
+    "PLANT_RANGES",
+    "LOAD_RANGES",
+    "LOAD_TIME_CONSTANT_MAX",
     "SEAParams",
     "TABLE1",
     "Load",
+    "check_load_friction",
     "log_spaced_loads",
     "Alphas",
     "alphas",
@@ -38,12 +43,32 @@ __all__ = [
     "three_body_state_space",
 ]
 
+#: relative slack on the ends of a :class:`ParamRange`: a value that is an end up to rounding
+#: (``exp(log(1e6))``, say, from a solver working in ``log w_c``) is that end
+_ROUNDING = 1e-12
 
-def _check_finite(owner: str, name: str, value: float) -> None:
+
+def short(x: float) -> str:
+    """``x`` as the range messages print it: powers of ten beyond 1e+-3 as ``1e8``, else ``%g``.
+
+    Examples
+    --------
+    >>> [short(v) for v in (1e8, 1e5, 1e-3, 1e-5, 0.01, 20.0, 1500.0, 0.0)]
+    ['1e8', '1e5', '1e-3', '1e-5', '0.01', '20', '1500', '0']
+    """
+    mantissa, _, exponent = f"{x:e}".partition("e")
+    if abs(float(mantissa)) == 1.0 and abs(int(exponent)) >= 3:
+        return f"{'-' if x < 0 else ''}1e{int(exponent)}"
+    mantissa, _, exponent = f"{x:g}".partition("e")
+    return f"{mantissa}e{int(exponent)}" if exponent else mantissa
+
+
+def _check_finite(owner: str, name: str, value: float, allowed: str = "") -> None:
+    where = f" ({allowed})" if allowed else ""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
-        raise ValidationError(f"`{owner}.{name}` must be a real number, got {value!r}")
+        raise ValidationError(f"`{owner}.{name}` must be a real number{where}, got {value!r}")
     if not math.isfinite(value):
-        raise ValidationError(f"`{owner}.{name}` must be finite, got {value!r}")
+        raise ValidationError(f"`{owner}.{name}` must be finite{where}, got {value!r}")
 
 
 def check_positive(owner: str, name: str, value: float, unit: str) -> None:
@@ -60,34 +85,117 @@ def check_nonnegative(owner: str, name: str, value: float, unit: str) -> None:
         raise ValidationError(f"`{owner}.{name}` must be >= 0 ({unit}), got {value!r}")
 
 
-_POSITIVE = {"n": "-", "k_tau": "N m/A", "I_m": "kg m^2", "k_g": "N m/rad", "k_b": "N m/rad"}
-_NONNEGATIVE = {"d_m": "N m s/rad", "d_mg": "N m s/rad", "d_gl": "N m s/rad", "d_cm": "N m"}
+@dataclass(frozen=True)
+class ParamRange:
+    """Allowed values of one parameter: the closed interval ``[lo, hi]`` in ``unit``, and 0 if ``zero``.
+
+    The ranges of seaopt's parameters and the measurements behind them are in docs/ranges.md.
+
+    Attributes
+    ----------
+    lo, hi : float
+        Smallest and largest allowed value (``lo = 0``: 0 is in the interval).
+    unit : str
+        Unit of the values (``"-"``: dimensionless).
+    zero : bool
+        0 is allowed besides ``[lo, hi]`` with ``lo > 0``: the term can be switched off, but a
+        tiny positive value is refused (it makes the polynomials near-degenerate).
+
+    Examples
+    --------
+    >>> str(ParamRange(1e-2, 1e6, "N m s/rad", zero=True))
+    '0 or in [0.01, 1e6] N m s/rad'
+    >>> ParamRange(1.0, 1e8, "N m/rad").check("plant", "k_g", 1e300)
+    Traceback (most recent call last):
+    ...
+    seaopt.errors.ValidationError: `plant.k_g` must be in [1, 1e8] N m/rad, got 1e+300
+    """
+
+    lo: float
+    hi: float
+    unit: str
+    zero: bool = False
+
+    def __str__(self) -> str:
+        interval = f"[{short(self.lo)}, {short(self.hi)}]" + ("" if self.unit == "-" else f" {self.unit}")
+        return f"0 or in {interval}" if self.zero else f"in {interval}"
+
+    def contains(self, value: float) -> bool:
+        """Whether the finite number ``value`` is allowed (ends up to rounding)."""
+        if value == 0.0 and (self.zero or self.lo == 0.0):
+            return True
+        return self.lo * (1.0 - _ROUNDING) <= value <= self.hi * (1.0 + _ROUNDING)
+
+    def check(self, owner: str, name: str, value: Any, why: str = "") -> None:
+        """Raise :class:`ValidationError` naming ```owner.name``` and this range unless ``value`` is in it.
+
+        ``why``, if given, is appended to the message in parentheses (where the range comes from).
+        """
+        because = f" ({why})" if why else ""
+        _check_finite(owner, name, value, str(self))
+        if value < 0.0 or (value == 0.0 and not self.contains(0.0)):
+            sign = ">= 0" if self.contains(0.0) else "positive"
+            raise ValidationError(f"`{owner}.{name}` must be {sign} ({self}), got {value!r}{because}")
+        if not self.contains(value):
+            raise ValidationError(f"`{owner}.{name}` must be {self}, got {value!r}{because}")
+
+
+#: Allowed value of every :class:`SEAParams` field (docs/ranges.md): the span of the published
+#: actuators (/work/shared/data/actuators.toml, lumped) widened by three decades each way and
+#: rounded out to powers of ten, then cut where the exact metrics and python-control disagree.
+PLANT_RANGES: dict[str, ParamRange] = {
+    "n": ParamRange(1e-2, 1e6, "-"),  # informational; published 50 ... 160
+    "k_tau": ParamRange(1e-5, 1e2, "N m/A"),  # informational; published 0.0236 ... 0.078
+    "I_m": ParamRange(1e-5, 1e3, "kg m^2"),  # published 0.0295 ... 2.21; at 1e4 the DC gains disagree
+    "d_m": ParamRange(0.0, 1e4, "N m s/rad"),  # published 0.86 ... 8.8; agree up to 1e8
+    "d_mg": ParamRange(1e-2, 1e6, "N m s/rad", zero=True),  # published 80 ... 300; (0, 1e-5] disagree
+    "d_gl": ParamRange(1e-2, 1e4, "N m s/rad", zero=True),  # published 0; (0, 1e-4] disagree
+    "k_g": ParamRange(1.0, 1e8, "N m/rad"),  # published 6700 ... 32000; agree 0.056 ... 1e11
+    "k_b": ParamRange(1.0, 1e6, "N m/rad"),  # published 5714 ... 21000; at 1e7 the DC gains disagree
+    "d_cm": ParamRange(0.0, 1e4, "N m"),  # simulation only; published 3.54
+}
+
+#: Allowed values of the :class:`Load` fields (docs/ranges.md); with ``d_l > 0`` see also
+#: :data:`LOAD_TIME_CONSTANT_MAX`.
+LOAD_RANGES: dict[str, ParamRange] = {
+    "I_l": ParamRange(1e-5, 1e5, "kg m^2"),  # catalogue 0.004 ... 75; below 3e-6 the margins disagree
+    "d_l": ParamRange(0.0, 1e4, "N m s/rad"),  # agree up to 1e9
+}
+
+#: Longest friction time constant ``(I_l + I_m) / d_l`` [s] of a load with ``d_l > 0``: a slower
+#: load mode lies below the 1e-3 rad/s where the exact metrics start, its DC limit (held load)
+#: and the response in range (free load) then disagree
+LOAD_TIME_CONSTANT_MAX = 1e3
 
 
 @dataclass(frozen=True, kw_only=True)
 class SEAParams:
     """Lumped-gearbox SEA parameters, link-side, SI units (formulation.md section 1).
 
+    Every field has a range (:data:`PLANT_RANGES`, docs/ranges.md): the published actuators
+    widened by three decades, cut where float64 arithmetic of the closed-loop maps stops agreeing
+    with python-control. A value outside raises :class:`~seaopt.errors.ValidationError`.
+
     Parameters
     ----------
     n : float
-        Gear ratio [-] (informational: all values are already link-side).
+        Gear ratio [-], in [1e-2, 1e6] (informational: all values are already link-side).
     k_tau : float
-        Motor torque constant [N m/A] (informational).
+        Motor torque constant [N m/A], in [1e-5, 1e2] (informational).
     I_m : float
-        Rotor + gear inertia [kg m^2].
+        Rotor + gear inertia [kg m^2], in [1e-5, 1e3].
     d_m : float
-        Rotor + gear viscous friction [N m s/rad].
+        Rotor + gear viscous friction [N m s/rad], in [0, 1e4].
     d_mg : float
-        Gear internal viscous damping [N m s/rad].
+        Gear internal viscous damping [N m s/rad], 0 or in [1e-2, 1e6].
     d_gl : float
-        Torque-sensor internal viscous damping [N m s/rad].
+        Torque-sensor internal viscous damping [N m s/rad], 0 or in [1e-2, 1e4].
     k_g : float
-        Gearbox stiffness [N m/rad].
+        Gearbox stiffness [N m/rad], in [1, 1e8].
     k_b : float
-        Torque-sensor (spring) stiffness [N m/rad].
+        Torque-sensor (spring) stiffness [N m/rad], in [1, 1e6].
     d_cm : float
-        Rotor + gear Coulomb friction [N m]; used only in time-domain simulation.
+        Rotor + gear Coulomb friction [N m], in [0, 1e4]; used only in time-domain simulation.
 
     Examples
     --------
@@ -107,10 +215,8 @@ class SEAParams:
     d_cm: float = 0.0
 
     def __post_init__(self) -> None:
-        for name, unit in _POSITIVE.items():
-            check_positive("plant", name, getattr(self, name), unit)
-        for name, unit in _NONNEGATIVE.items():
-            check_nonnegative("plant", name, getattr(self, name), unit)
+        for name, allowed in PLANT_RANGES.items():
+            allowed.check("plant", name, getattr(self, name))
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -131,18 +237,44 @@ class Load:
     Parameters
     ----------
     I_l : float
-        Load inertia [kg m^2], > 0.
+        Load inertia [kg m^2], in [1e-5, 1e5] (:data:`LOAD_RANGES`).
     d_l : float
-        Load viscous friction [N m s/rad], >= 0. With ``d_l = 0`` the load is
-        free and the loaded plant has a zero at the origin.
+        Load viscous friction [N m s/rad], in [0, 1e4]. With ``d_l = 0`` the load is
+        free and the loaded plant has a zero at the origin. A positive ``d_l`` must also keep
+        the load's friction time constant within :data:`LOAD_TIME_CONSTANT_MAX`
+        (:func:`check_load_friction`; checked where the plant is known, in the problem).
     """
 
     I_l: float
     d_l: float = 0.0
 
     def __post_init__(self) -> None:
-        check_positive("loads", "I_l", self.I_l, "kg m^2")
-        check_nonnegative("loads", "d_l", self.d_l, "N m s/rad")
+        for name, allowed in LOAD_RANGES.items():
+            allowed.check("loads", name, getattr(self, name))
+
+
+def check_load_friction(p: SEAParams, load: Load, owner: str = "loads") -> None:
+    """Refuse a positive ``load.d_l`` whose friction time constant ``(I_l + I_m) / d_l`` exceeds 1000 s.
+
+    Under torque control the actuator looks lighter than ``I_m``, so the closed loop's slow load
+    pole lies at or above ``d_l / (I_l + I_m)`` rad/s; it must not fall below the 1e-3 rad/s where
+    the exact metrics (and python-control's cross-check) start. Measured on Table 1:
+    ``d_l / I_l = 3e-4`` disagrees at ``I_l = 10`` and ``1e-3`` agrees at every load (docs/ranges.md).
+
+    Raises
+    ------
+    ValidationError
+        Naming ```owner.d_l```, the smallest positive ``d_l`` allowed at this load and 0.
+    """
+    if load.d_l == 0.0:
+        return
+    least = (load.I_l + p.I_m) / LOAD_TIME_CONSTANT_MAX
+    if load.d_l < least * (1.0 - _ROUNDING):
+        raise ValidationError(
+            f"`{owner}.d_l` must be 0 or at least (I_l + I_m) / {short(LOAD_TIME_CONSTANT_MAX)} s = "
+            f"{least:.4g} N m s/rad at I_l = {load.I_l:.7g} kg m^2 (a slower load mode lies below the "
+            f"1e-3 rad/s the metrics cover), got {load.d_l!r}"
+        )
 
 
 def log_spaced_loads(lo: float, hi: float, num: int, d_l: float = 0.0) -> tuple[Load, ...]:
@@ -153,10 +285,12 @@ def log_spaced_loads(lo: float, hi: float, num: int, d_l: float = 0.0) -> tuple[
     >>> [round(ld.I_l, 4) for ld in log_spaced_loads(0.04, 10.0, 3)]
     [0.04, 0.6325, 10.0]
     """
-    check_positive("loads", "I_l_min", lo, "kg m^2")
-    check_positive("loads", "I_l_max", hi, "kg m^2")
+    LOAD_RANGES["I_l"].check("loads", "I_l_min", lo)
+    LOAD_RANGES["I_l"].check("loads", "I_l_max", hi)
     if hi < lo:
         raise ValidationError(f"`loads`: I_l_max ({hi!r}) must be >= I_l_min ({lo!r})")
+    if isinstance(num, bool) or not isinstance(num, (int, np.integer)):
+        raise ValidationError(f"`loads.count` must be an integer, got {num!r}")
     if num < 1:
         raise ValidationError(f"`loads.count` must be >= 1, got {num!r}")
     values = np.geomspace(lo, hi, num) if num > 1 else np.array([lo])

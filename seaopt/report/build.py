@@ -91,7 +91,8 @@ def compute_report(
     progress("H-infinity DOB baseline (two routes) ...")
     t1 = time.perf_counter()
     hinf = _hinf_baseline(problem)
-    progress(f"  w_c = {hinf.wc:.6g} rad/s, peak {hinf.peak:.5g}; full-order synthesis ...")
+    progress(f"  w_c = {hinf.wc:.6g} rad/s, peak {hinf.peak:.5g}")
+    progress("H-infinity full-order synthesis of the same weights ...")
     full = _full_order()
     timings["hinf_s"] = time.perf_counter() - t1
     spec = problem.spec()
@@ -288,7 +289,11 @@ def write_report(
     out = Path(out)
     if data is None:
         data = compute_report(problem, progress)
-    built = [build(data, out, progress) for build in sections]
+    built = []
+    for i, build in enumerate(sections):
+        name = getattr(build, "__name__", "section").removesuffix("_section")
+        progress(f"report section {i + 1}/{len(sections)}: {name} ...")
+        built.append(build(data, out, progress))
     progress("writing report.md and results.json ...")
     (out / "results.json").write_text(json.dumps(_json_ready(data, built), indent=2, allow_nan=False))
     md = out / "report.md"

@@ -50,19 +50,27 @@ def _study(problem: TuningProblem, tuned: tuple[Design, Design] | None, synthesi
     from ..plots.mu import mu_figures
     from ..robust.mu_study import mu_study
 
-    progress("mu-analysis of four designs and the mu NLP ...")
+    what = "the mu NLP" if tuned else "tuning two designs, the mu NLP"
+    progress(f"mu-analysis of four designs ({what}) ...")
     study = mu_study(problem, tuned=tuned)
     optimum = next(d.design for d in study.designs if d.name == "seaopt")
     md = ["## mu-analysis over the load range", "", mu_study_markdown(study)]
     data: dict[str, Any] = {"mu": study.to_dict()}
+    progress("mu figures ...")
     figures: dict[str, Any] = dict(mu_figures(study))
     if synthesize:
         from ..plots.dk import dk_figures
         from ..robust.dk_study import dk_study
         from ..robust.mu_lti import analyse_controller
 
-        progress("D-K mu-synthesis (report section 3.2) ...")
+        progress("D-K mu-synthesis (report section 3.2): K and D steps, then the exact, sampled and "
+                 "simulated checks ...")
         dk = dk_study(problem, optimum=optimum)
+        # dk_study reports nothing while it runs; its record says afterwards how the time went
+        for it in dk.dk.iterations:
+            progress(f"  D-K iteration {it.iteration}: gamma {it.gamma:.4g}, mu peak {it.mu_peak:.4g} "
+                     f"({it.elapsed_s:.1f} s)")
+        progress(f"  {dk.dk.stop_reason}; the mu controller in the analysis above ...")
         view = analyse_controller(problem, study.setup, "mu controller", dk.dk.controller)
         md += ["", "# mu-synthesis by D-K iteration", "", dk_study_markdown(dk), "",
                "## The mu controller in the analysis above", "", _controller_row(view, study)]
@@ -71,6 +79,7 @@ def _study(problem: TuningProblem, tuned: tuple[Design, Design] | None, synthesi
                                   "mu_rp_lower_peak": float(view.rp_lower.max()),
                                   "scenario_worst_peak": view.scenario_peak,
                                   "all_sampled_loads_stable": all(view.stable_loads)}
+        progress("D-K figures ...")
         figures.update(dk_figures(dk))
     return md, json_ready(data), figures
 
@@ -100,6 +109,7 @@ def write_mu(problem: TuningProblem, out: str | Path, *, synthesize: bool = Fals
     """
     out = Path(out)
     md, data, figures = _study(problem, None, synthesize, progress)
+    progress(f"writing mu.md, mu.json and {len(figures)} figures ...")
     figs = Figures(out)
     for name, fig in figures.items():
         figs.save(fig, f"{name}.png", _CAPTIONS.get(name, name))

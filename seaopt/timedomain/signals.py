@@ -138,11 +138,17 @@ class StepMetrics:
         ``inf`` if it never does within the record.
     steady_state_error : float
         ``r_final - y_final`` [N m].
+
+    All three are NaN for a run that diverged (``SimulationResult.diverged``).
     """
 
     overshoot_pct: float
     settling_time_s: float
     steady_state_error: float
+
+
+#: the metrics of a run that diverged: none of them exists
+_DIVERGED = StepMetrics(overshoot_pct=math.nan, settling_time_s=math.nan, steady_state_error=math.nan)
 
 
 def step_metrics(result: SimulationResult, *, band: float = 0.02, tail: float = 0.05) -> StepMetrics:
@@ -166,14 +172,18 @@ def step_metrics(result: SimulationResult, *, band: float = 0.02, tail: float = 
     Returns
     -------
     StepMetrics
+        All NaN for a run that diverged (``result.diverged``): it has no final value to settle to.
 
     Raises
     ------
     ValidationError
         If the reference is not such a step, or ``band``/``tail`` are out of range.
     """
-    k0, size, y_final, after, settling = _settle(
-        "step_metrics", result, result.r, band, tail, "the reference must be 0 up to one step to r[-1] != 0")
+    shape = "the reference must be 0 up to one step to r[-1] != 0"
+    if result.diverged:
+        _step_of("step_metrics", result.r, band, tail, shape)
+        return _DIVERGED
+    k0, size, y_final, after, settling = _settle("step_metrics", result, result.r, band, tail, shape)
     overshoot = 100.0 * max(0.0, float(np.max(np.sign(size) * (after - y_final)))) / abs(size)
     return StepMetrics(overshoot_pct=overshoot, settling_time_s=settling, steady_state_error=size - y_final)
 
@@ -183,12 +193,15 @@ def disturbance_metrics(result: SimulationResult, *, band: float = 0.02, tail: f
 
     ``overshoot_pct`` is the peak torque deviation ``100 max |y - y_final| / |d_step|`` after
     the step, ``settling_time_s`` the time until ``|y - y_final|`` stays within
-    ``band |d_step|``, ``steady_state_error`` ``0 - y_final`` [N m].
+    ``band |d_step|``, ``steady_state_error`` ``0 - y_final`` [N m]; all NaN for a diverged run.
     """
     shape = "needs r = 0 and d = 0 up to one step to d[-1] != 0"
-    _, size, y_final, after, settling = _settle("disturbance_metrics", result, result.d, band, tail, shape)
+    _step_of("disturbance_metrics", result.d, band, tail, shape)
     if np.any(result.r != 0.0):
         raise ValidationError(f"`disturbance_metrics`: {shape}")
+    if result.diverged:
+        return _DIVERGED
+    _, size, y_final, after, settling = _settle("disturbance_metrics", result, result.d, band, tail, shape)
     return StepMetrics(overshoot_pct=100.0 * float(np.max(np.abs(after - y_final))) / abs(size),
                        settling_time_s=settling, steady_state_error=-y_final)
 
@@ -202,13 +215,8 @@ def _settle(name: str, result: SimulationResult, x: np.ndarray, band: float, tai
     ``band |size|`` (0 if never, ``inf`` if still outside at the end) [s]. ``shape`` is the
     error message when ``x`` is not such a step.
     """
-    if not 0.0 < band < 1.0 or not 0.0 < tail <= 0.5:
-        raise ValidationError(f"`{name}`: 0 < band < 1 and 0 < tail <= 0.5, got {band!r}, {tail!r}")
+    k0, size = _step_of(name, x, band, tail, shape)
     t, y = result.t, result.y
-    size = float(x[-1])
-    k0 = int(np.argmax(x != 0.0))
-    if size == 0.0 or np.any(x[:k0] != 0.0) or np.any(x[k0:] != size):
-        raise ValidationError(f"`{name}`: {shape}")
     y_final = float(np.mean(y[-max(1, int(tail * y.size)):]))
     after = y[k0:]
     outside = np.flatnonzero(np.abs(after - y_final) > band * abs(size))
@@ -219,3 +227,14 @@ def _settle(name: str, result: SimulationResult, x: np.ndarray, band: float, tai
     else:
         settling = float(t[k0 + outside[-1] + 1] - t[k0])
     return k0, size, y_final, after, settling
+
+
+def _step_of(name: str, x: np.ndarray, band: float, tail: float, shape: str) -> tuple[int, float]:
+    """``(k0, size)`` of the one step of ``x`` (0 up to sample ``k0``, ``size != 0`` from there), checked."""
+    if not 0.0 < band < 1.0 or not 0.0 < tail <= 0.5:
+        raise ValidationError(f"`{name}`: 0 < band < 1 and 0 < tail <= 0.5, got {band!r}, {tail!r}")
+    size = float(x[-1])
+    k0 = int(np.argmax(x != 0.0))
+    if size == 0.0 or np.any(x[:k0] != 0.0) or np.any(x[k0:] != size):
+        raise ValidationError(f"`{name}`: {shape}")
+    return k0, size

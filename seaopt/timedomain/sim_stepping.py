@@ -23,6 +23,7 @@
 from __future__ import annotations
 
 import functools
+import math
 import sys
 import tempfile
 import time
@@ -144,9 +145,14 @@ def chunk_function(key: UpdateKey, jit: bool | None) -> tuple[ca.Function, str]:
 
 
 def run_chunks(
-    fn: ca.Function, z0: np.ndarray, theta: np.ndarray, P: np.ndarray, n: int, progress: Progress
+    fn: ca.Function, z0: np.ndarray, theta: np.ndarray, P: np.ndarray, n: int, progress: Progress,
+    bound: float = math.inf,
 ) -> np.ndarray:
     """Evaluate chunk after chunk on numpy buffers, the final state carried over.
+
+    Stops after the first chunk in which the torque ``y`` leaves ``[-bound, bound]`` or an output
+    is not finite (the run has diverged: what follows carries no information and may overflow);
+    the outputs of the chunks not run are NaN.
 
     Parameters
     ----------
@@ -161,11 +167,13 @@ def run_chunks(
         Samples of the run (the rest is padding), for the progress lines.
     progress : bool, callable or None
         As :func:`seaopt.timedomain.simulate.simulate`'s.
+    bound : float
+        Largest ``|y|`` [N m] of a run that has not diverged (default: only non-finite values stop).
 
     Returns
     -------
     numpy.ndarray
-        The outputs :data:`OUTPUTS`, shape ``(n_padded, 7)``.
+        The outputs :data:`OUTPUTS`, shape ``(n_padded, 7)``; NaN after a diverged chunk.
     """
     Y = np.zeros((P.shape[0], len(OUTPUTS)))
     zin, zout = z0.copy(), np.zeros_like(z0)
@@ -183,6 +191,10 @@ def run_chunks(
             raise SeaoptError(f"the simulation update failed in chunk {k} (CasADi return code {buf.ret()})")
         zin[:] = zout
         reported = _report(progress, min((k + 1) * CHUNK, n), n, time.perf_counter() - start, reported)
+        block = Y[k * CHUNK : (k + 1) * CHUNK]
+        if not (np.all(np.abs(block[:, 0]) <= bound) and np.all(np.isfinite(block))):
+            Y[(k + 1) * CHUNK :] = math.nan
+            break
     return Y
 
 

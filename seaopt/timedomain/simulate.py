@@ -16,6 +16,18 @@ each described where it is implemented:
   discrete :class:`ControllerStateSpace`, or the open loop: :mod:`seaopt.timedomain.sim_controller`.
 - *Timing and speed* - measurement, delay line, limiter and computation delay, in one compiled
   CasADi update ``mapaccum``-ed over chunks of samples: :mod:`seaopt.timedomain.sim_stepping`.
+- *Divergence* (here). An unstable loop is not an error but a result: the run stops after the
+  chunk in which the torque ``|y|`` first exceeds :data:`DIVERGENCE_FACTOR` times the run's
+  input scale (the largest reference, disturbance plus input noise and measurement noise, the
+  Coulomb friction torques if on and the viscous torques of the initial velocity; at least 1 N m) or
+  a value overflows, and the result says so (``diverged``, ``diverged_at_s``, ``message``). A
+  stable loop stays far below: the loaded plant's largest gain from motor to transmitted
+  torque is 3.5 (Table 1, I_l = 10 kg m^2), and on the report's 10 N m chirp the optimum, the
+  previous design and PD only, each one delay sample short of instability (4, 8, 7 samples),
+  peaked at 45-60 N m, a 200th of the bound; one sample more and each diverged (the optimum
+  and the previous design exactly where the sampled loop's poles leave the unit circle).
+- *Budget* (here). A run whose estimated memory or time (:mod:`seaopt.timedomain.sim_budget`)
+  exceeds ``budget`` is refused before anything is allocated.
 - *Noise* (here). Discrete white Gaussian sequences, one value per sample held over it: input noise
   added to the motor torque (report: variance 0.021 N^2 m^2), measurement noise on the
   measured torque (report: 1e-10). The variance is per sample, as the report states it
@@ -35,6 +47,7 @@ from ..loop.controller import BUTTERWORTH2, Design, QFilter
 from ..loop.model import Load, SEAParams
 from ..problem import TuningProblem
 from .signals import as_signal
+from .sim_budget import DEFAULT_BUDGET, SimulationBudget, compile_cost, require, run_cost
 from .sim_controller import ControllerStateSpace as ControllerStateSpace
 from .sim_controller import controller_matrices
 from .sim_friction import check_tanh
@@ -43,14 +56,18 @@ from .sim_stepping import CHUNK, OUTPUTS, Progress, UpdateKey, chunk_function, l
 from .simulation_result import SimulationResult as SimulationResult
 from .simulation_spec import SimulationSpec as SimulationSpec
 
-__all__ = ["SimulationSpec", "SimulationResult", "ControllerStateSpace", "simulate"]
+__all__ = ["SimulationSpec", "SimulationResult", "ControllerStateSpace", "simulate", "DIVERGENCE_FACTOR",
+           "divergence_bound"]
+
+#: a run has diverged once ``|y|`` exceeds this multiple of its input scale (module docstring)
+DIVERGENCE_FACTOR = 1e3
 
 
 def simulate(
     plant: TuningProblem | SEAParams, design: Design | ControllerStateSpace | None, spec: SimulationSpec,
     reference: ArrayLike, *,
     load: Load, seed: int = 0, disturbance: ArrayLike | None = None, filt: QFilter | None = None,
-    progress: Progress = None,
+    progress: Progress = None, budget: SimulationBudget | None = DEFAULT_BUDGET,
 ) -> SimulationResult:
     """Simulate the sampled torque loop on the continuous SEA (module docstring for the model).
 
@@ -78,15 +95,20 @@ def simulate(
     progress : bool, callable or None
         Progress lines on stderr (``True``; ``None``: only once a run has taken 2 s; ``False``:
         never), or a callback ``progress(samples_done, samples_total)`` after each chunk.
+    budget : SimulationBudget or None
+        Refuse the run if its estimated memory or time exceeds this (default 2 GiB and 10 min;
+        ``None``: no limit).
 
     Returns
     -------
     SimulationResult
+        With ``diverged`` set if the loop diverged (module docstring); not an error.
 
     Raises
     ------
     ValidationError
-        For a sample time at or above ``pi / w_c``, or malformed signals and settings.
+        For a sample time at or above ``pi / w_c``, malformed signals and settings, or a run
+        over ``budget``.
 
     Examples
     --------
@@ -110,16 +132,67 @@ def simulate(
     check_tanh(spec, values["b_tot"][model.i_m], params.d_cm, spec.load_coulomb, values["b_load"][model.i_l])
     key = UpdateKey(len(model.c), model.i_m, model.i_l, ctrl["Ac"].shape[0], spec.delay_samples,
                     spec.substeps, spec.friction)
+    # compilation is charged even when cached: its memory stays in the cache either way
+    require(run_cost(r.size, spec.delay_samples) + compile_cost(spec.delay_samples), budget,
+            f"a run of {r.size} samples with a {spec.delay_samples}-sample delay line",
+            "shorten the run or reduce `simulation.delay_samples` (or pass a larger `budget`)")
     fn, backend = chunk_function(key, spec.jit)
     z0 = np.zeros(fn.size1_in(0))
     gear = [model.i_m + 1] if spec.plant_model == "three_body" else []  # dq_g follows dq_m
     z0[[model.i_m, model.i_l, *gear]] = spec.initial_velocity
     theta = pack(values, layout(key.n_p, key.n_c, key.substeps))
     start = time.perf_counter()
-    Y = run_chunks(fn, z0, theta, _inputs(spec, r, d, seed), r.size, progress)  # (n_padded, len(OUTPUTS))
+    P = _inputs(spec, r, d, seed)
+    bound = divergence_bound(P[: r.size], spec, params, load)
+    Y = run_chunks(fn, z0, theta, P, r.size, progress, bound)  # (n_padded, len(OUTPUTS))
+    del P
     cols = {name: Y[: r.size, i].copy() for i, name in enumerate(OUTPUTS)}
-    return SimulationResult(t=np.arange(r.size) * spec.Ts, r=r, d=d, **cols, spec=spec, backend=backend,
-                            elapsed_s=time.perf_counter() - start)
+    del Y
+    t = np.arange(r.size) * spec.Ts
+    at, message = _divergence(t, cols, bound, "open loop" if design is None else "closed loop")
+    return SimulationResult(t=t, r=r, d=d, **cols, spec=spec, backend=backend,
+                            elapsed_s=time.perf_counter() - start, diverged=bool(message), diverged_at_s=at,
+                            message=message)
+
+
+def divergence_bound(inputs: np.ndarray, spec: SimulationSpec, params: SEAParams, load: Load) -> float:
+    """Largest ``|y|`` [N m] of a run that has not diverged: :data:`DIVERGENCE_FACTOR` times its input scale.
+
+    Parameters
+    ----------
+    inputs : numpy.ndarray
+        Per-sample inputs ``[r, d + input noise, measurement noise]`` [N m], shape ``(n, 3)``.
+    spec : SimulationSpec
+        Friction law, load Coulomb friction and initial velocity of the run.
+    params : SEAParams
+        Motor Coulomb friction ``d_cm`` and viscous friction ``d_m``.
+    load : Load
+        Viscous friction ``d_l`` of the load.
+
+    Examples
+    --------
+    >>> from seaopt.loop.model import TABLE1
+    >>> inputs = np.column_stack([np.full(3, 10.0), np.zeros(3), np.zeros(3)])
+    >>> divergence_bound(inputs, SimulationSpec(), TABLE1, Load(I_l=0.04))  # 1e3 (10 + 3.54) N m
+    13540.0
+    """
+    peaks = np.max(np.abs(inputs), axis=0) if inputs.size else np.zeros(3)
+    friction = params.d_cm + spec.load_coulomb if spec.friction != "none" else 0.0
+    viscous = (params.d_m + load.d_l) * abs(spec.initial_velocity)  # torques of the initial motion
+    return DIVERGENCE_FACTOR * max(float(np.sum(peaks)) + friction + viscous, 1.0)
+
+
+def _divergence(t: np.ndarray, cols: dict[str, np.ndarray], bound: float, loop: str) -> tuple[float, str]:
+    """Time [s] of the first sample beyond ``bound`` or not finite, and a message (NaN and ``""``: none)."""
+    y = cols["y"]
+    finite = np.logical_and.reduce([np.isfinite(v) for v in cols.values()])
+    bad = np.flatnonzero(~(np.abs(y) <= bound) | ~finite)
+    if bad.size == 0:
+        return math.nan, ""
+    k = int(bad[0])
+    what = (f"|y| = {abs(y[k]):.3g} N m exceeds {bound:.3g} N m ({DIVERGENCE_FACTOR:g} x the input scale)"
+            if finite[k] else "a signal is no longer finite")
+    return float(t[k]), f"the {loop} diverged at t = {t[k]:.4g} s: {what}"
 
 
 def _inputs(spec: SimulationSpec, r: np.ndarray, d: np.ndarray, seed: int) -> np.ndarray:

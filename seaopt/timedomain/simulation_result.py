@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,6 +35,14 @@ class SimulationResult:
         ``"casadi-jit"`` or ``"casadi-vm"``.
     elapsed_s : float
         Wall time of noise generation and time stepping [s] (excluding compilation).
+    diverged : bool
+        The loop diverged: ``|y|`` left the run's divergence bound or a value overflowed
+        (:func:`seaopt.timedomain.simulate.simulate`); the samples after the chunk in which it
+        did are NaN (not simulated) and metrics of the run are NaN.
+    diverged_at_s : float
+        Time of the first sample beyond the bound [s]; NaN if the run did not diverge.
+    message : str
+        One line on what happened: empty, or where and how the run diverged.
     """
 
     t: np.ndarray
@@ -49,3 +58,6 @@ class SimulationResult:
     spec: SimulationSpec
     backend: str
     elapsed_s: float
+    diverged: bool = False
+    diverged_at_s: float = math.nan
+    message: str = ""

@@ -47,7 +47,9 @@ class SimulationSpec:
     torque_limit : float
         Symmetric motor-torque limit [N m], > 0; ``inf`` for none (the report gives no value).
     delay_samples : int
-        Loop delay in samples, >= 0.
+        Loop delay in samples, in [0, 10**6]. The delay line is part of the compiled update, so
+        its compilation costs ~10 ms and ~0.4 MiB per sample: ``simulate`` refuses what exceeds
+        its budget (:mod:`seaopt.timedomain.sim_budget`; below about 4,800 samples in 2 GiB).
     computation_delay_s : float
         Extra delay of each command within the sample [s], ``0 <= . < Ts``.
     initial_velocity : float
