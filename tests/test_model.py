@@ -463,7 +463,7 @@ def test_every_plant_field_has_a_range():
 
 
 def test_ranges_widen_the_published_actuators_by_three_decades():
-    # docs/ranges.md: the span of /work/shared/data/actuators.toml (lumped: I_m + I_g, d_m + d_g),
+    # docs/ranges.md: the span of the published actuators (lumped: I_m + I_g, d_m + d_g),
     # three decades either side, except the two ends the python-control measurement cut
     published = {"n": (50, 160), "k_tau": (0.0236, 0.078), "I_m": (0.0295, 2.2084), "d_m": (0.8596, 8.8233),
                  "d_mg": (80.0, 300.0), "k_g": (6700.0, 32000.0), "k_b": (5714.0, 21000.0),

@@ -141,8 +141,8 @@ class ParamRange:
 
 
 #: Allowed value of every :class:`SEAParams` field (docs/ranges.md): the span of the published
-#: actuators (/work/shared/data/actuators.toml, lumped) widened by three decades each way and
-#: rounded out to powers of ten, then cut where the exact metrics and python-control disagree.
+#: actuators (those behind problems/catalogue, lumped) widened by three decades each way and rounded
+#: out to powers of ten, then cut where the exact metrics and python-control disagree.
 PLANT_RANGES: dict[str, ParamRange] = {
     "n": ParamRange(1e-2, 1e6, "-"),  # informational; published 50 ... 160
     "k_tau": ParamRange(1e-5, 1e2, "N m/A"),  # informational; published 0.0236 ... 0.078
