@@ -119,9 +119,9 @@ def _parser() -> argparse.ArgumentParser:
 
     status = EXIT_STATUS.format(budget=DEFAULT_BUDGET.describe())
     kw: dict[str, Any] = {"epilog": status, "formatter_class": argparse.RawDescriptionHelpFormatter}
-    parser = _Parser(prog="seaopt", description="Tune and evaluate DOB torque controllers of series-elastic "
-                     "actuators. Work longer than about 2 s prints stage lines with elapsed times on "
-                     "stderr (not with --quiet or --json).", **kw)
+    about = ("Tune and evaluate DOB torque controllers of series-elastic actuators. Work longer than about "
+             "2 s prints stage lines with elapsed times on stderr (not with --quiet or --json).")
+    parser = _Parser(prog="seaopt", description=textwrap.fill(about, 96), **kw)  # raw formatter: wrap here
     sub = parser.add_subparsers(dest="command", required=True)
     ev = sub.add_parser("evaluate", help="exact metrics and requirement checks of one design", **kw)
     _common(ev, json_flag=True)

@@ -85,12 +85,13 @@ __all__ = [
 
 # ----------------------------------------------------------------------------- budgets and ranges
 
-#: most load scenarios of a problem: the NLP carries every goal's rows once per load, so its
-#: build grows with them (measured 0.29 / 0.79 / 3.2 / 31 s for 1 / 7 / 31 / 200 loads at 200 points)
+#: most load scenarios of a problem: the NLP carries every goal's rows once per load, so its build
+#: grows with them (measured 0.28 / 0.48 / 1.9 / 12 s and 21 / 52 / 176 / 1055 MB for 1 / 7 / 31 / 200
+#: loads at 200 points; one evaluate() with its cross-check takes 6 s at 200 loads)
 MAX_LOADS = 200
-#: most points of a problem file's frequency grid (estimated 7.7 s, 0.3 GB to build at 1 load)
+#: most points of a problem file's frequency grid (estimated 2.9 s, 0.3 GB to build at 1 load)
 MAX_GRID_POINTS = 5000
-#: most ``loads x grid.points`` of a problem file, the NLP's size (estimated 29 s, 1.2 GB at 8 x 5000)
+#: most ``loads x grid.points`` of a problem file, the NLP's size (estimated 13 s, 1.2 GB at 8 x 5000)
 MAX_LOAD_POINTS = 40_000
 #: factor by which ``tune`` may refine a problem's grid (four doublings when the exact check finds
 #: what the samples missed); :class:`Grid` and :class:`TuningProblem` accept this much more than a file
@@ -106,10 +107,10 @@ LOOP_DELAY = ParamRange(0.0, 0.1, "s")
 #: inertias are printed with 7 digits)
 DESIGN_LOAD_RTOL = 1e-6
 
-# NLP build model, fitted to Tuner().nlp builds of paper_robust.toml on this project's 2-core
-# machine (docs/ranges.md): 1 / 7 / 31 / 200 loads x 200 points took 0.29 / 0.79 / 3.2 / 31 s,
-# 1 load x 800 / 3200 points 0.86 / 4.6 s, 31 x 800 11 s, 7 x 3200 7.7 ... 14.5 s (machine load)
-_BUILD_S = (0.2, 9e-4, 6e-4)  # [s]: fixed, per grid point, per load and grid point
+# NLP build model, fitted to Tuner().nlp builds of paper_robust.toml on this project's idle 2-core
+# machine (docs/ranges.md): 1 / 7 / 31 / 200 loads x 200 points took 0.28 / 0.48 / 1.9 / 12 s,
+# 1 load x 800 / 3200 points 0.45 / 1.9 s, 7 x 3200 6.7 s, 31 x 800 6.9 s
+_BUILD_S = (0.17, 2.4e-4, 3.0e-4)  # [s]: fixed, per grid point, per load and grid point
 _BUILD_GB = (0.0, 3.5e-5, 2.6e-5)  # [GB] resident memory: the same terms
 
 #: what counts as an integer (numpy's too: a dict built in code may hold them)
@@ -119,13 +120,13 @@ _INTEGERS = (int, np.integer)
 def nlp_build_estimate(loads: int, points: int) -> tuple[float, float]:
     """Estimated time [s] and memory [GB] to build the tuning NLP of ``loads`` x ``points``.
 
-    ``a + b points + c loads points``, fitted to measured builds (docs/ranges.md); good to a
-    factor of two on an idle 2-core machine.
+    ``a + b points + c loads points``, fitted to measured builds (docs/ranges.md): within 35 % of
+    each on an idle 2-core machine; a busy machine takes up to three times longer.
 
     Examples
     --------
     >>> [round(v, 2) for v in nlp_build_estimate(7, 200)]
-    [1.22, 0.04]
+    [0.64, 0.04]
     """
     p, lp = float(points), float(loads) * float(points)
     seconds = _BUILD_S[0] + _BUILD_S[1] * p + _BUILD_S[2] * lp
@@ -141,8 +142,8 @@ def _duration(seconds: float) -> str:
 def _estimate(loads: int, points: int) -> str:
     seconds, gigabytes = nlp_build_estimate(loads, points)
     scenarios = "1 load" if loads == 1 else f"{loads} loads"
-    return (f"{scenarios} x {points} points would take about {_duration(seconds)} and "
-            f"{gigabytes:.2g} GB to build")
+    memory = f"{gigabytes:.2g} GB" if gigabytes < 1000.0 else f"{gigabytes / 1000.0:.2g} TB"
+    return f"{scenarios} x {points} points would take about {_duration(seconds)} and {memory} to build"
 
 
 def _integer(table: str, key: str, value: Any, lo: int, hi: int, why: str = "") -> int:

@@ -262,7 +262,8 @@ def test_largest_within_the_budget_is_accepted():
 # --------------------------------------------------------------------------- stage lines
 
 def _lines(err: str) -> list[str]:
-    return [line for line in err.splitlines() if line.startswith("[")]
+    """The stage lines of ``err`` (without the heartbeat's repetitions of a slow stage)."""
+    return [line for line in err.splitlines() if line.startswith("[") and "] still: " not in line]
 
 
 def test_progress_holds_back_the_lines_of_quick_work(capsys):

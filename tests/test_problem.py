@@ -430,7 +430,7 @@ def test_build_estimate_grows_with_loads_and_points():
     t1, gb1 = nlp_build_estimate(1, 200)
     t31, gb31 = nlp_build_estimate(31, 200)
     assert 0.0 < t1 < t31 < nlp_build_estimate(31, 400)[0] and 0.0 < gb1 < gb31
-    assert 3.2 / 1.5 < t31 < 3.2 * 1.5  # measured 3.2 s for 31 loads x 200 points
+    assert 1.9 / 1.35 < t31 < 1.9 * 1.35  # measured 1.9 s for 31 loads x 200 points
     for loads, points in ((MAX_LOADS, 200), (1, MAX_GRID_POINTS), (8, 5000)):  # the file's budgets
         seconds, gigabytes = nlp_build_estimate(loads, points)
         assert seconds < 60.0 and gigabytes < 2.0

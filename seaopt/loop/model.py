@@ -258,8 +258,9 @@ def check_load_friction(p: SEAParams, load: Load, owner: str = "loads") -> None:
 
     Under torque control the actuator looks lighter than ``I_m``, so the closed loop's slow load
     pole lies at or above ``d_l / (I_l + I_m)`` rad/s; it must not fall below the 1e-3 rad/s where
-    the exact metrics (and python-control's cross-check) start. Measured on Table 1:
-    ``d_l / I_l = 3e-4`` disagrees at ``I_l = 10`` and ``1e-3`` agrees at every load (docs/ranges.md).
+    the exact metrics (and python-control's cross-check) start. Measured on Table 1 for loads of
+    1e-5 ... 1e5 kg m^2 (docs/ranges.md): every ``d_l`` at or above this limit agrees, every
+    disagreeing one lies below it (e.g. ``d_l = 3e-3`` at ``I_l = 10``, limit 0.0103).
 
     Raises
     ------
