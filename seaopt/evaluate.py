@@ -71,13 +71,10 @@ class RequirementCheck:
     per_scenario: tuple[float, ...]
     unit: str
     label: str = ""
-
-    @property
-    def normalised(self) -> float:
-        """``value / limit`` for a max goal, ``limit / value`` for a min goal: <= 1 means met."""
-        if self.sense == "max":
-            return self.value / self.limit if self.limit != 0.0 else math.inf * (self.value > 0.0)
-        return self.limit / self.value if self.value != 0.0 else math.inf * (self.limit > 0.0)
+    #: the goal's normalised value (:meth:`seaopt.goals.base.Goal.normalised_value`): <= 1 means met
+    normalised: float = math.nan
+    #: a soft goal: an objective, reported but not required
+    soft: bool = False
 
 
 def check_goal(goal: Goal, scenarios: tuple[Scenario, ...]) -> RequirementCheck:
@@ -86,15 +83,16 @@ def check_goal(goal: Goal, scenarios: tuple[Scenario, ...]) -> RequirementCheck:
     worst = goal.worst(values)
     slack = goal.slack(worst)
     holds = not math.isnan(slack) and slack >= 0.0
+    normalised = float(goal.normalised_value(worst)) if not math.isnan(worst) else math.nan
     return RequirementCheck(goal.key, goal.sense, goal.level, worst, slack, holds, values, goal.unit,
-    goal.label)
+                            goal.label, normalised, goal.soft)
 
 
 def stability_check(scenarios: tuple[ScenarioMetrics, ...]) -> RequirementCheck:
     """Closed-loop stability of every scenario as a check (1 stable, 0 not)."""
     stable = tuple(1.0 if m.stable else 0.0 for m in scenarios)
     return RequirementCheck("stable", "min", 1.0, min(stable), min(stable) - 1.0, all(stable), stable, "-",
-                            "closed-loop stability")
+                            "closed-loop stability", 1.0 if all(stable) else math.inf)
 
 
 def check_requirements(
@@ -140,13 +138,24 @@ class Evaluation:
 
     @property
     def feasible(self) -> bool:
-        """Every requirement (and stability) holds in every scenario."""
-        return all(r.holds for r in self.requirements)
+        """Every hard requirement (and stability) holds in every scenario."""
+        return all(r.holds for r in self.requirements if not r.soft)
 
     @property
     def violated(self) -> tuple[str, ...]:
-        """Names of the requirements that do not hold."""
-        return tuple(r.name for r in self.requirements if not r.holds)
+        """Names of the hard requirements that do not hold."""
+        return tuple(r.name for r in self.requirements if not r.holds and not r.soft)
+
+    @property
+    def tuned_objective(self) -> float:
+        """What ``tune`` minimises: the worst normalised soft goal, or report eq. 14 without soft goals."""
+        return self.objective if not any(r.soft for r in self.requirements) else self.soft_objective
+
+    @property
+    def soft_objective(self) -> float:
+        """The worst normalised value of the soft goals (``nan`` without soft goals)."""
+        values = [r.normalised for r in self.requirements if r.soft]
+        return max(values) if values else math.nan
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary (infinities become ``"inf"``/``"-inf"``, nan becomes ``None``)."""
@@ -214,6 +223,7 @@ def requirement_dict(r: RequirementCheck) -> dict[str, Any]:
         "unit": r.unit,
         "label": r.label,
         "normalised": json_number(r.normalised),
+        "soft": r.soft,
         "per_scenario": [json_number(v) for v in r.per_scenario],
     }
 

@@ -23,6 +23,7 @@ OUTPUTS = {
     "sweep": ("sweep.md", "sweep.json", "sweep.png"),
     "cli": ("cli.md", "cli.json"),
     "campaign": ("campaign.md", "campaign.json"),
+    "goals": ("goals.md", "goals.json"),
 }
 
 
@@ -57,6 +58,9 @@ def test_quick_run(name, load, tmp_path, capsys):
         solvers = {row["solver"]: row for row in data["summary"]}
         assert solvers["ipopt-exact"]["success_rate"] == 1.0
         assert solvers["brute-force"]["feasible_rate"] == 1.0
+    if name == "goals":
+        assert [r["status"] for r in data["problems"]] == ["optimal", "optimal"]
+        assert "disk_margin_min" in data["problems"][1]["binding"]
     if name == "scaling":
         assert [s["kind"] for s in data["sweeps"]] == ["points", "loads"]
     if name == "sweep":

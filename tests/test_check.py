@@ -18,8 +18,13 @@ from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
 
 LOADS = (Load(I_l=0.04), Load(I_l=10.0), Load(I_l=0.5, d_l=3.0))
 #: every goal once (the loaded effort needs load friction, which LOADS[0] lacks: checked in test_goals)
-GOALS = Requirements(gain_margin_db=1.0, dc_gain_min=0.5, peak_ry_max_db=3.0, peak_dy_max_db=0.0,
-                     peak_ny_max_db=3.0).goals
+LEVELS = {"gain_margin_db": 1.0, "dc_gain_min": 0.5, "peak_ry_max_db": 3.0, "peak_dy_max_db": 0.0,
+          "peak_ny_max_db": 3.0, "sensitivity_peak_max_db": 3.0, "complementary_peak_max_db": 3.0,
+          "noise_effort_peak_max_db": 60.0, "disk_margin_min": 0.5, "passive": True,
+          "bound": [{"map": "H_dy", "omega": [1.0, 1e3], "db": [-30.0, -20.0]}]}
+#: any goal not listed above at a level of 1 (clipped to its range)
+GOALS = Requirements(**{**{cls.key: float(np.clip(1.0, *cls.bounds)) for cls in REGISTRY if cls.numeric},
+                        **LEVELS}).goals
 
 
 @pytest.mark.parametrize("design", [PREVIOUS_DESIGN, REPORT_DESIGN], ids=["previous", "report"])

@@ -7,6 +7,7 @@ import dataclasses
 import io
 import json
 import math
+import re
 import shutil
 import subprocess
 import sys
@@ -17,7 +18,10 @@ import pytest
 from numpy.testing import assert_allclose
 
 import seaopt.cli as cli
+import seaopt.cli.commands as cli_commands
+import seaopt.cli.progress as cli_progress
 from seaopt.cli import Progress, main
+from seaopt.errors import ValidationError
 from seaopt.evaluate import evaluate
 from seaopt.loop.damping import kd_for_damping
 from seaopt.loop.model import TABLE1, lumped_actuator
@@ -180,13 +184,13 @@ def test_evaluate_exit_status_follows_the_verdicts(monkeypatch):
     data = json.loads(out)
     assert rc == 1 and data["feasible"] is False and data["check"] is None  # violated, checked or not
 
-    real = cli.evaluate
+    real = cli_commands.evaluate
 
     def disagreeing(*args, **kwargs):
         ev = real(*args, **kwargs)
         return dataclasses.replace(ev, check=dataclasses.replace(ev.check, agrees=False))
 
-    monkeypatch.setattr(cli, "evaluate", disagreeing)
+    monkeypatch.setattr(cli_commands, "evaluate", disagreeing)
     rc, out, _ = _run(["evaluate", str(PAPER), *FEASIBLE, "--json"])
     data = json.loads(out)
     assert rc == 1 and data["feasible"] is True and data["check"]["agrees"] is False
@@ -216,7 +220,8 @@ BAD_ARGUMENTS = [
     ("delay-fraction", ["--delay-samples", "1.5"], "argument --delay-samples: must be an integer"),
     ("kp-negative", ["--kp", "-1"], "--kp: `design.Kp` must be"),
     ("wc-too-large", ["--wc", "1e8"], "--wc: `design.wc` must be"),
-    ("wc-nan", ["--wc", "nan"], "argument --wc: must be a finite number, got 'nan'"),
+    ("wc-nan", ["--wc", "nan"], "argument --wc: must be a finite number (design.wc is in [1e-3, 1e6] rad/s), "
+                                "got 'nan'"),
     ("wc-above-nyquist", ["--wc", "2e4"], "--wc must be below pi / Ts = 12566 rad/s"),
     ("unknown-option", ["--sed", "1"], "unrecognized arguments: --sed 1"),
 ]
@@ -251,12 +256,12 @@ def test_simulate_over_the_budget_is_refused_with_the_estimate(tmp_path, args, p
 
 def test_largest_within_the_budget_is_accepted():
     """The limit the refusal names is itself within the budget (and one step beyond is not)."""
-    longest, deepest = cli._limits(1e9, 0)[0], cli._limits(200.0, 10**6)[1]
+    longest, deepest = cli.simulate_limits(1e9, 0)[0], cli.simulate_limits(200.0, 10**6)[1]
     assert 300.0 < longest < 1e9 and 100 < deepest < 10**6
-    cli._check_budget(longest, 0)
-    cli._check_budget(200.0, int(deepest))
-    with pytest.raises(cli.ValidationError, match="budget"):
-        cli._check_budget(200.0, int(deepest) + 1)
+    cli.check_simulate_budget(longest, 0)
+    cli.check_simulate_budget(200.0, int(deepest))
+    with pytest.raises(ValidationError, match="budget"):
+        cli.check_simulate_budget(200.0, int(deepest) + 1)
 
 
 # --------------------------------------------------------------------------- stage lines
@@ -300,7 +305,7 @@ def test_progress_quiet_prints_nothing(capsys):
 
 
 def test_tune_stage_lines_and_quiet(monkeypatch):
-    monkeypatch.setattr(cli, "PROGRESS_AFTER_S", 0.0)  # as if tune had taken longer than 2 s
+    monkeypatch.setattr(cli_progress, "PROGRESS_AFTER_S", 0.0)  # as if tune had taken longer than 2 s
     rc, out, err = _run(["tune", str(PAPER)])
     assert rc == 0 and "seaopt" in out
     lines = _lines(err)
@@ -312,7 +317,7 @@ def test_tune_stage_lines_and_quiet(monkeypatch):
 
 
 def test_simulate_stage_lines(tmp_path, monkeypatch):
-    monkeypatch.setattr(cli, "PROGRESS_AFTER_S", 0.0)
+    monkeypatch.setattr(cli_progress, "PROGRESS_AFTER_S", 0.0)
     rc, _, err = _run([*SIM, "--duration", "2", "--out", str(tmp_path)])
     assert rc == 0
     text = "\n".join(_lines(err))
@@ -424,4 +429,5 @@ def test_mu_writes_summary_json_and_figures(tmp_path):
     assert all(f"({p})" in text for p in pngs)
     assert "wrote" in err
     # stage lines with elapsed times, the D-K iterations among them
-    assert "D-K mu-synthesis" in err and "D-K iteration 0: gamma" in err and "] mu figures ..." in err
+    assert "D-K mu-synthesis" in err and "] mu figures ..." in err
+    assert re.search(r"D-K iteration \d+(/\d+)?: gamma", err)  # a line per iteration, numbered either way

@@ -14,6 +14,8 @@ when run here (dkpy 0.1.9, LMI mu bound, SLICOT D fit), an independent implement
 
 from __future__ import annotations
 
+import time
+
 import control as ct
 import numpy as np
 import pytest
@@ -48,10 +50,19 @@ def _distillation() -> ct.StateSpace:
 
 
 @pytest.fixture(scope="module")
-def distillation_dk():
-    """Three D-K steps with 4th-order scalings on the book's grid (0.001 ... 1000 rad/s, 61 points)."""
-    return dk_iteration(_distillation(), [(1, 1), (1, 1), (2, 2)], 2, 2, np.logspace(-3, 3, 61),
-                        fit_order=4, max_iter=3, tol=0.0)
+def distillation_run():
+    """Three D-K steps with 4th-order scalings on the book's grid (0.001 ... 1000 rad/s, 61 points),
+    and the progress lines it sent, each with the time it arrived [s]."""
+    lines: list[tuple[float, str]] = []
+    res = dk_iteration(_distillation(), [(1, 1), (1, 1), (2, 2)], 2, 2, np.logspace(-3, 3, 61),
+                       fit_order=4, max_iter=3, tol=0.0,
+                       progress=lambda line: lines.append((time.perf_counter(), line)))
+    return res, lines, time.perf_counter()
+
+
+@pytest.fixture(scope="module")
+def distillation_dk(distillation_run):
+    return distillation_run[0]
 
 
 def test_distillation_plant_matches_its_block_diagram():
@@ -82,6 +93,22 @@ def test_distillation_dk_reaches_the_published_peak(distillation_dk):
     np.testing.assert_allclose(distillation_dk.mu_peak, PUBLISHED_FINAL, atol=0.03)
     assert peaks[-1] < peaks[0] - 0.1  # the D steps pay off
     assert [it.controller_order for it in distillation_dk.iterations] == [6, 22, 22]  # 6 + 2 * 2 * 4
+
+
+def test_progress_reports_each_iteration_as_it_ends(distillation_run):
+    """A line as each iteration starts and one with its gamma, mu peak and time as it ends, sent live:
+    the first iteration's end line arrives at least the later iterations' time before the return."""
+    res, lines, returned = distillation_run
+    text = [line for _, line in lines]
+    expected = []
+    for k, it in enumerate(res.iterations):
+        expected += [f"D-K iteration {k + 1}/3: K step (SB10AD) and D step ...",
+                     f"D-K iteration {k + 1}/3: gamma {it.gamma:.4g}, mu peak {it.mu_peak:.4g}, "
+                     f"{it.elapsed_s:.1f} s"]
+    expected.append(f"D-K stopped: {res.stop_reason}; kept the controller of mu peak {res.mu_peak:.4g}")
+    assert text == expected
+    first_end = lines[1][0]
+    assert returned - first_end >= 0.9 * sum(it.elapsed_s for it in res.iterations[1:])
 
 
 def test_upper_bound_never_below_lower_bound(distillation_dk):
@@ -158,11 +185,12 @@ def test_dk_iteration_rejects_inconsistent_sizes():
         dk_iteration(_distillation(), [(1, 1), (1, 1), (2, 2)], 2, 2, np.logspace(-1, 1, 5), max_iter=0)
 
 
-def test_balanced_truncation_is_recorded_with_its_mu():
+def test_balanced_truncation_is_recorded_with_its_mu(capsys):
     """One K step on the distillation plant (6 states), truncated to 4: order and mu recorded; the mu of
-    the reduced loop is recomputed here from its own closed loop."""
+    the reduced loop is recomputed here from its own closed loop. Without ``progress`` it prints nothing."""
     P, w = _distillation(), np.logspace(-3, 3, 61)
     res = dk_iteration(P, [(1, 1), (1, 1), (2, 2)], 2, 2, w, max_iter=1, reduce_to=4)
+    assert capsys.readouterr() == ("", "")
     assert res.reduced_controller is not None and res.reduced_mu is not None
     assert res.reduced_controller.nstates == 4 and res.to_dict()["reduced_order"] == 4
     reduced_loop = P.lft(res.reduced_controller, 2, 2)

@@ -29,9 +29,18 @@ from seaopt.robust.dk_study import (
 
 
 @pytest.fixture(scope="module")
-def study():
+def study_run():
+    """The study and the progress lines it sent."""
     problem = load_problem("problems/paper.toml")
-    return dk_study(problem, optimum=PREVIOUS_DESIGN, loads=3, max_iter=1, sim_duration_s=0.2)
+    lines: list[str] = []
+    study = dk_study(problem, optimum=PREVIOUS_DESIGN, loads=3, max_iter=1, sim_duration_s=0.2,
+                     progress=lines.append)
+    return study, lines
+
+
+@pytest.fixture(scope="module")
+def study(study_run):
+    return study_run[0]
 
 
 def _pade_loop_abscissa(K: ct.StateSpace, load: Load, delay: float) -> float:
@@ -105,3 +114,17 @@ def test_report_and_figures(study):
     figs = dk_figures(study)
     assert set(figs) == {"mu_iterations", "controller_bode", "control_signal"}
     assert [len(f.axes) for f in figs.values()] == [1, 3, 1]
+
+
+def test_progress_lines_in_order(study_run):
+    """The D-K iteration's lines (threaded through ``sea_dk``), then one line per check and simulation."""
+    study, lines = study_run
+    it = study.dk.iterations[0]
+    assert lines[:3] == [
+        "D-K iteration 1/1: K step (SB10AD) and D step ...",
+        f"D-K iteration 1/1: gamma {it.gamma:.4g}, mu peak {it.mu_peak:.4g}, {it.elapsed_s:.1f} s",
+        f"D-K stopped: reached max_iter = 1; kept the controller of mu peak {it.mu_peak:.4g}"]
+    checks = lines[3:]
+    assert checks[0].startswith("D-K check: exact scenarios") and "nominal plant and 3 loads" in checks[0]
+    assert checks[1].startswith("D-K check: sampled loop")
+    assert [c.split(":")[1] for c in checks[2:]] == [f" simulation {i}/7" for i in range(1, 8)]

@@ -10,6 +10,7 @@ the cross-check.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -25,6 +26,7 @@ from seaopt.goals import Goal, Requirements
 from seaopt.goals.context import Scenario
 from seaopt.loop.metrics import scenario_metrics
 from seaopt.loop.responses import dc_value, frequency_response
+from seaopt.loop.systems import closed_loop
 from seaopt.problem import Bounds, load_problem
 
 PAPER = "problems/paper.toml"
@@ -68,10 +70,59 @@ CASES: dict[str, Case] = {
                            {"peak_ry_max_db": -30.0}),
     "peak_dy_max_db": Case(L1, {"peak_dy_max_db": -32.5, **NO_DM}, {"peak_dy_max_db": -80.0}, mode="free"),
     "peak_ny_max_db": Case(L1, {"peak_ny_max_db": 0.5}, {"peak_ny_max_db": -60.0}),
+    # the paper problem: binds on the low-w_c side of the damping dip (K_p at the effort cap); no
+    # design in the bounds has every pole damped 0.9
+    "damping_min": Case(L1, {"damping_min": 0.48}, {"damping_min": 0.9}),
+    # the decay rate grows with the objective along every boundary of the paper problem; with
+    # w_c <= 100 rad/s only cut-offs below ~7 rad/s meet the bandwidth, where the objective lowers
+    # w_c and the DOB's slow pole with it until the decay rate stops it; the pole at the zero of P_n,
+    # -k_g / d_mg = -125 rad/s, is in every design's loop, so 130 1/s cannot be met
+    "decay_rate_min": Case(L1, {"decay_rate_min": 1.0, **NO_DM}, {"decay_rate_min": 130.0},
+                           problem={"bounds": Bounds(wc=(0.0, 100.0))}),
+    # with a loop delay |S| exceeds 1 somewhere (Bode's sensitivity integral)
+    "sensitivity_peak_max_db": Case((Load(I_l=0.04), Load(I_l=10.0)), {"sensitivity_peak_max_db": 0.8},
+                                    {"sensitivity_peak_max_db": 0.0},
+                                    impossible_problem={"loop_delay_s": 0.5e-3}),
+    "complementary_peak_max_db": Case(L1, {"complementary_peak_max_db": 1.3},
+                                      {"complementary_peak_max_db": -20.0}),
+    "noise_effort_peak_max_db": Case(L1, {"noise_effort_peak_max_db": 45.0},
+                                     {"noise_effort_peak_max_db": -60.0}),
+    # noise attenuation above 2 kHz binds; S -> 1 as w -> inf, so |S| <= -10 dB up there cannot hold
+    "bound": Case(L1, {"bound": [{"map": "H_dy", "omega": [1e-3, 5.0], "db": [-20.0, -20.0]},
+                                 {"map": "T", "omega": [12566.0, 1e6], "db": [-30.0, -30.0]}]},
+                  {"bound": [{"map": "S", "omega": [1e5, 1e6], "db": [-10.0, -10.0]}]}),
+    # the DOB makes the port active from DC up to a crossing; passive_above caps that crossing
+    "passive": Case(L1, {"passive": True, "passive_above": 150.0}, {"passive": 0.5}),
+    # above 2 / (1 + skew) = 2 the certificate proves it (|S| -> 1 as w -> inf)
+    "disk_margin_min": Case((Load(I_l=0.04), Load(I_l=10.0)), {"disk_margin_min": 1.15},
+                            {"disk_margin_min": 2.5}),
+    # step goals. At I_l = 1.5874 the overshoot and the settling time grow with w_c, which the objective
+    # raises to the delay margin; no design of a 21 x 30 grid of the box overshoots less than 0.03 % there
+    "overshoot_max_pct": Case((Load(I_l=1.5874),), {"overshoot_max_pct": 2.0}, {"overshoot_max_pct": 0.01}),
+    "settling_time_max_s": Case((Load(I_l=1.5874),), {"settling_time_max_s": 0.02},
+                                {"settling_time_max_s": 1e-4}),
+    # without the effort cap the rise time falls with K_p along the delay-margin boundary, past the optimum
+    "rise_time_max_s": Case((Load(I_l=1.5874),), {"rise_time_max_s": 0.0049, "effort_max_db": None},
+                            {"rise_time_max_s": 1e-4}),
+    # without the effort cap the objective's optimum on the delay-margin boundary (K_p ~ 11) is off the
+    # IAE's (K_p ~ 12.3), the disturbance peak's (~13) and the recovery's (~10.4); the IAE needs d_l > 0
+    "iae_max": Case((Load(I_l=0.04, d_l=0.5),), {"iae_max": 0.0061, "effort_max_db": None},
+                    {"iae_max": 1e-5}),
+    "disturbance_peak_max": Case(L1, {"disturbance_peak_max": 0.0372, "effort_max_db": None},
+                                 {"disturbance_peak_max": 1e-3}),
+    "disturbance_recovery_max_s": Case(L1, {"disturbance_recovery_max_s": 0.00836, "effort_max_db": None},
+                                       {"disturbance_recovery_max_s": 1e-5}),
 }
 
 
+#: the bounds of test (a) and (d): a curve across the loop's modes and a first-order weight
+BOUNDS = [{"map": "H_dy", "omega": [1.0, 100.0, 1e4], "db": [-40.0, -25.0, -60.0]},
+          {"map": "T", "num": [0.05, 0.0], "den": [1.0, 1000.0]}]
+
+
 def _goal(cls: type[Goal]) -> Goal:
+    if not cls.numeric:
+        return cls.from_value(BOUNDS, {})
     return cls(level=float(np.clip(1.0, *cls.bounds)))
 
 
@@ -81,15 +132,52 @@ def _independent(goal: Goal, spec, design: Design, load: Load) -> float:
         return np.abs(frequency_response(spec, name, design, DENSE, ld))
 
     key = goal.key
+    if key in ("damping_min", "decay_rate_min"):  # eigenvalues of the block diagram, not chi's roots
+        poles = np.linalg.eigvals(closed_loop(spec, design, load).A)
+        free = load.d_l == 0.0 and spec.filt.active  # drop the free load's structural pole at s = 0
+        poles = poles[np.argsort(np.abs(poles))][int(free):]
+        return float(np.min(-poles.real / np.abs(poles) if key == "damping_min" else -poles.real))
     if key in ("peak_ry_max_db", "peak_dy_max_db", "peak_ny_max_db"):
         name = {"peak_ry_max_db": "H_ry", "peak_dy_max_db": "H_dy", "peak_ny_max_db": "H_ny"}[key]
         return 20 * math.log10(max(mag(name, load).max(), abs(dc_value(spec, name, design, load))))
     if key == "effort_max_db":
         ld = None if goal.effort_map == "nominal" else load  # type: ignore[attr-defined]
         return 20 * math.log10(max(mag("H_ru", ld).max(), spec.lam + design.Kp))
+    if key in ("sensitivity_peak_max_db", "complementary_peak_max_db", "disk_margin_min"):
+        L = frequency_response(spec, "L", design, DENSE, load)  # closed here, not by the S or T maps
+        if key == "disk_margin_min":  # the balanced disk: 1 / max |S - 1/2| = 2 / max |(1 - L) / (1 + L)|
+            return float(1.0 / max(np.abs(1.0 / (1.0 + L) - 0.5).max(), 0.5))
+        h = 1.0 / (1.0 + L) if key == "sensitivity_peak_max_db" else L / (1.0 + L)
+        limit = 1.0 if key == "sensitivity_peak_max_db" else 0.0  # at w -> inf, where L -> 0
+        return 20 * math.log10(max(np.abs(h).max(), limit))
+    if key == "noise_effort_peak_max_db":  # -(C + Q / P_n) / D from the factors, on the default band
+        w = np.concatenate([DENSE[(DENSE > 1.0) & (DENSE < 1e4)], [1.0, 1e4]])
+        return 20 * math.log10(np.abs(frequency_response(spec, "H_ru", design, w, load)
+                                      * (design.Kp + 1j * w * design.Kd + _q_over_pn(spec, design, w))
+                                      / (spec.lam + design.Kp)).max())
+    if key == "bound":  # the excess over each bound on the dense grid, the weight's DC and infinity too
+        worst = -math.inf
+        for bound in goal.bounds_list:  # type: ignore[attr-defined]
+            h = frequency_response(spec, bound.map_name, design, DENSE, load)
+            if bound.weighted:
+                w_jw = np.polyval(bound.num, 1j * DENSE) / np.polyval(bound.den, 1j * DENSE)
+                at_inf = abs(bound.num[0] / bound.den[0]) if len(bound.num) == len(bound.den) else 0.0
+                top = abs(frequency_response(spec, bound.map_name, design, np.array([1e12]), load)[0])
+                dc = abs(dc_value(spec, bound.map_name, design, load) * bound.num[-1] / bound.den[-1])
+                worst = max(worst, 20 * math.log10(max(np.abs(w_jw * h).max(), at_inf * top, dc)))
+            else:
+                inside = (DENSE >= bound.omega[0]) & (DENSE <= bound.omega[-1])
+                curve = np.interp(np.log(DENSE[inside]), np.log(bound.omega), bound.db)
+                worst = max(worst, float((20 * np.log10(np.abs(h[inside])) - curve).max()))
+        return worst
+    if key == "passive":  # cos(arg Z_p), Z_p = -H_qly / (jw), on the dense grid
+        h = frequency_response(spec, "H_qly", design, DENSE, load)
+        return float(np.min((-h / (1j * DENSE)).real / np.abs(h / DENSE)))
     if key == "dc_gain_min":
         h = frequency_response(spec, "H_ry", design, np.array([1e-6]), load)
         return float(abs(h[0]))
+    if key in STEP_KEYS:
+        return _step_brute(key, spec, design, load)
     L = frequency_response(spec, "L", design, DENSE, load)
     if key in ("phase_margin_deg", "delay_margin_s"):
         i = np.flatnonzero(np.diff(np.sign(np.abs(L) - 1.0)) != 0)
@@ -106,6 +194,62 @@ def _independent(goal: Goal, spec, design: Design, load: Load) -> float:
         below = np.flatnonzero(mag("H_ry", load) < dc / math.sqrt(2))
         return float(DENSE[below[0]]) if below.size else math.nan
     raise AssertionError(f"no independent computation for {key}: add one when registering the goal")
+
+
+#: step goals -> their map; brute force: scipy.signal.lsim of python-control's block diagram
+STEP_KEYS = {"overshoot_max_pct": "H_ry", "rise_time_max_s": "H_ry", "settling_time_max_s": "H_ry",
+             "iae_max": "H_ry", "disturbance_peak_max": "H_dy", "disturbance_recovery_max_s": "H_dy"}
+
+
+@functools.lru_cache(maxsize=8)
+def _simulated(spec, design: Design, load: Load, name: str) -> tuple[np.ndarray, np.ndarray, float]:
+    """``(t, y, y_f)``: 1 us steps to 0.2 s (the loop's modes, ~1e3 rad/s), then 7 ms steps to 700 s."""
+    from scipy.signal import lsim
+
+    sys = closed_loop(spec, design, load)
+    i, j = sys.output_labels.index("y"), sys.input_labels.index("r" if name == "H_ry" else "d")
+    ss = (sys.A, sys.B[:, j:j + 1], sys.C[i:i + 1], sys.D[i:i + 1, j:j + 1])
+    t1, t2 = np.linspace(0.0, 0.2, 200001), np.linspace(0.2, 700.0, 100001)
+    _, y1, x1 = lsim(ss, np.ones(t1.size), t1)
+    _, y2, _ = lsim(ss, np.ones(t2.size), t2 - t2[0], X0=x1[-1])
+    return np.concatenate([t1, t2[1:]]), np.concatenate([y1, y2[1:]]), dc_value(spec, name, design, load)
+
+
+def _step_brute(key: str, spec, design: Design, load: Load) -> float:
+    """Sample maxima (below the exact peak), linearly interpolated exits, trapezoidal IAE."""
+    t, y, final = _simulated(spec, design, load, STEP_KEYS[key])
+    if key == "overshoot_max_pct":
+        return 100.0 * max(0.0, float(y.max()) / final - 1.0)
+    if key == "disturbance_peak_max":
+        return float(np.abs(y).max())
+    if key == "rise_time_max_s":  # first samples at or above 10 % and 90 % of y_f, interpolated
+        k10, k90 = (int(np.argmax(y >= p * final)) for p in (0.1, 0.9))
+        t10, t90 = (t[k - 1] + (t[k] - t[k - 1]) * (p * final - y[k - 1]) / (y[k] - y[k - 1])
+                    for k, p in ((k10, 0.1), (k90, 0.9)))
+        return float(t90 - t10)
+    if key == "iae_max":
+        if abs(final - 1.0) > 1e-9:
+            return math.inf
+        a, b, h = np.abs(1.0 - y[:-1]), np.abs(1.0 - y[1:]), np.diff(t)
+        flips = (1.0 - y[:-1]) * (1.0 - y[1:]) < 0.0  # a sign change: the two triangles either side of 0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cells = np.where(flips, h * (a * a + b * b) / (2.0 * (a + b)), 0.5 * h * (a + b))
+        return float(np.sum(cells))
+    centre, band = (final, 0.02 * final) if key == "settling_time_max_s" else (0.0, 0.02)
+    if abs(final - centre) >= band:
+        return math.inf
+    out = np.flatnonzero(np.abs(y - centre) >= band)
+    if not out.size:
+        return 0.0
+    j = int(out[-1])
+    f0, f1 = abs(y[j] - centre) - band, abs(y[j + 1] - centre) - band
+    return float(t[j] + (t[j + 1] - t[j]) * f0 / (f0 - f1))
+
+
+def _q_over_pn(spec, design: Design, w: np.ndarray) -> np.ndarray:
+    s = 1j * w
+    q = np.polyval(spec.filt.num(design.wc), s) / np.polyval(spec.filt.den(design.wc), s)
+    return q * np.polyval(spec.nominal.den, s) / np.polyval(spec.nominal.torque_num, s)
 
 
 def _problem(loads: tuple[Load, ...], levels: dict[str, Any], **fields: Any):
@@ -154,7 +298,9 @@ def test_a_wrong_metric_is_caught_by_the_cross_check(cls):
             return float(super().exact(s)) * 1.01 + 0.01
 
     good = cross_check(spec, DESIGN, (load,), (m,), (_goal(cls),))
-    bad = cross_check(spec, DESIGN, (load,), (m,), (Wrong(level=_goal(cls).level),))
+    goal = _goal(cls)
+    bad = cross_check(spec, DESIGN, (load,), (m,), (Wrong(**{f.name: getattr(goal, f.name)
+                                                                for f in dataclasses.fields(goal)}),))
     ours = [c for c in good.comparisons if c.metric == cls.key]
     assert ours and all(c.agrees for c in ours)
     if math.isfinite(ours[0].seaopt):

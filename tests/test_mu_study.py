@@ -88,7 +88,12 @@ def test_conservatism_numbers(views: dict[str, DesignMu]) -> None:
 
 def test_study_table_json_and_figures() -> None:
     designs = {"previous": PREVIOUS_DESIGN, "report": REPORT_DESIGN, "PD only": PREVIOUS_DESIGN}
-    study = mu_study(PAPER, designs, robust_problem=ROBUST, setup=SETUP, with_nlp=False, pd_only=("PD only",))
+    lines: list[str] = []
+    study = mu_study(PAPER, designs, robust_problem=ROBUST, setup=SETUP, with_nlp=False, pd_only=("PD only",),
+                     progress=lines.append)
+    assert lines == ["mu-analysis 1/3: previous ...", "mu-analysis 2/3: report ...",
+                     "mu-analysis 3/3: PD only ...",
+                     f"exact scenario evaluation of 3 designs at {len(ROBUST.loads)} loads ..."]
     rows = study.rows()
     assert rows[0] == ["metric", "previous", "report", "PD only"]
     assert all(len(r) == 4 for r in rows)
@@ -158,3 +163,35 @@ def test_real_parameter_range_without_delay_is_every_inertia() -> None:
     from seaopt.robust.mu_analysis import real_parametric_range
 
     assert real_parametric_range(PAPER, SETUP, REPORT_DESIGN) == (0.0, np.inf)
+
+
+def test_mu_designs_report_before_each_nlp(monkeypatch: pytest.MonkeyPatch) -> None:
+    """One line before each mu NLP is built and solved (the NLP and the evaluator stubbed: order only)."""
+    from types import SimpleNamespace
+
+    import seaopt.robust.mu_study as ms
+
+    events: list[str] = []
+
+    class FakeNLP:
+        def __init__(self, problem: object, setup: object, use: str, requirements: bool = True) -> None:
+            events.append(f"build {use} {requirements}")
+
+        def start(self, designs: list[Design]) -> tuple[Design, None]:
+            return designs[0], None
+
+        def grid_start(self) -> tuple[Design, None]:
+            return PREVIOUS_DESIGN, None
+
+        def solve(self, design: Design, log_d: None, level: float = 1.0) -> SimpleNamespace:
+            events.append("solve")
+            return SimpleNamespace(design=design)
+
+    monkeypatch.setattr(ms, "MuNLP", FakeNLP)
+    monkeypatch.setattr(ms, "evaluate", lambda *args, **kwargs: None)
+    out = ms.mu_designs(ROBUST, SETUP, start=REPORT_DESIGN, level=0.9, progress=events.append)
+    assert [d.use for d in out] == ["mu peak, report requirements", "mu peak, no requirements",
+                                    "eq. 14 s.t. mu <= 0.9"]
+    assert events == ["mu NLP 1/3: mu peak, report requirements ...", "build peak True", "solve",
+                      "mu NLP 2/3: mu peak, no requirements ...", "build peak False", "solve",
+                      "mu NLP 3/3: eq. 14 s.t. mu <= 0.9 ...", "build constrained True", "solve"]

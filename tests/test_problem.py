@@ -345,7 +345,11 @@ def test_out_of_range_loads(loads, phrase):
     ({"controller": {"loop_delay_s": 1e300}}, "`controller.loop_delay_s` must be in [0, 0.1] s, got 1e+300"),
     ({"objective": {"design_load": 1e300}}, "`objective.design_load` must be in [1e-5, 1e5] kg m^2"),
     ({"plant": {**dataclasses.asdict(TABLE1), "k_g": 10**400}},
-     "`plant.k_g` must be a finite number, got an integer of 401 digits"),
+     "`plant.k_g` must be in [1, 1e8] N m/rad, got an integer of 401 digits"),
+    ({"requirements": {"bandwidth_min": -(10**400)}},
+     "`requirements.bandwidth_min` must be in [0, 1e6] rad/s, got a negative integer of 401 digits"),
+    ({"loads": {"I_l_min": 0.04, "I_l_max": 10.0, "count": 10**400}},
+     "`loads.count` must be an integer in [1, 200], got an integer of 401 digits"),
 ])
 def test_other_out_of_range_values(tables, phrase):
     assert phrase in _one_line_error(ValidationError, {**_table1_dict(), **tables})

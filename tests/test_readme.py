@@ -33,3 +33,17 @@ def test_readme_table_of_goals_is_the_registry():
 def test_docs_links_stay_inside_the_repository():
     for path in [ROOT / "README.md", *(ROOT / "docs").glob("*.md"), *(ROOT / "seaopt").rglob("*.py")]:
         assert "shared/design" not in path.read_text(), path
+
+
+def test_readme_goal_comparison_is_the_benchmark_result():
+    """The README's table of the paper problem under each goal is ``benchmarks/goals.py``'s last output.
+
+    Regenerate with ``python benchmarks/goals.py`` and paste ``benchmarks/results/goals.md`` between
+    the markers.
+    """
+    text = (ROOT / "README.md").read_text()
+    start, end = "<!-- goals benchmark: begin -->\n", "<!-- goals benchmark: end -->"
+    block = text[text.index(start) + len(start):text.index(end)]
+    assert block == (ROOT / "benchmarks" / "results" / "goals.md").read_text()
+    problems = sorted(p.name for p in (ROOT / "problems").glob("paper*.toml"))
+    assert all(f"`problems/{name}`" in block for name in problems)  # every paper problem is in it

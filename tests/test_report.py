@@ -22,8 +22,15 @@ FAST = TimeDomainOptions(chirp_duration=20.0, step_duration=1.0, window=(1.0, 1.
 
 
 @pytest.fixture(scope="module")
-def data():
-    return compute_report(load_problem(PAPER), time_domain=FAST)
+def computed():
+    """The report's data and the progress lines computing it sent."""
+    lines: list[str] = []
+    return compute_report(load_problem(PAPER), lines.append, time_domain=FAST), lines
+
+
+@pytest.fixture(scope="module")
+def data(computed):
+    return computed[0]
 
 
 @pytest.fixture(scope="module")
@@ -113,6 +120,19 @@ def test_time_domain_section(written, data):
     assert data.time_domain.windows["seaopt"].t.size == round(0.5 / 2.5e-4) + 1  # the window, not the run
 
 
+def test_time_domain_progress_names_each_run(computed):
+    """The chirp experiment's own lines (one per run) and one line per step experiment, in order."""
+    _, lines = computed
+    td = [line.removeprefix("time domain: ") for line in lines if line.startswith("time domain: ")]
+    names = ["seaopt", "previous", "PD only", "ideal"]
+    chirps = [line for line in td if line.startswith("chirp ")]
+    assert [c.split(" (")[0] for c in chirps] == [f"chirp {i}/4: {n}" for i, n in enumerate(names, 1)]
+    assert all(c.endswith(" samples) ...") for c in chirps)
+    steps = [line for line in td if line.startswith("reference and disturbance steps")]
+    assert steps == [f"reference and disturbance steps {i}/4: {n} ..." for i, n in enumerate(names, 1)]
+    assert td.index(chirps[-1]) < td.index("H1 estimates of 4 chirps ...") < td.index(steps[0])
+
+
 def test_sections_are_pluggable(tmp_path, data):
     def extra(d, out, progress):
         progress("extra section ...")
@@ -139,3 +159,18 @@ def test_mu_section(written):
     assert names[:4] == ["previous", "seaopt", "robust", "PD only"]
     for d in mu["mu_nlp"]:  # a mu-NLP design is called robust only if the scenario check agrees
         assert not d["robust"] or d["mu_peak"] < 1.0
+
+
+def test_passivity_of_every_controller(written, data):
+    """Every controller has a row; the PD-only loop is passive, the DOB designs active below a crossing."""
+    from seaopt.loop.passivity import passivity
+    from seaopt.report.build import passivity_table
+
+    _, md, _ = written
+    assert "## Passivity of the interaction port" in md.read_text()
+    rows = [line for line in passivity_table(data).splitlines()[2:]]
+    assert len(rows) == len(data.controllers)
+    for c, row in zip(data.controllers, rows, strict=True):
+        p = passivity(c.spec, c.design, data.problem.objective.design_load)
+        assert row.startswith(f"| {c.label} |") and ("| yes |" in row) == p.passive
+        assert p.passive == (not c.spec.filt.active)  # the report's controllers: PD passive, DOBs not

@@ -9,13 +9,13 @@ import pytest
 from conftest import SPECS, lumped_spec
 from numpy.testing import assert_allclose
 
+from seaopt.loop.characteristic import characteristic_polynomial
 from seaopt.loop.controller import Design
 from seaopt.loop.model import Load
 from seaopt.loop.responses import (
     MAPS,
     build_factors,
     casadi_map,
-    characteristic_polynomial,
     dc_value,
     frequency_response,
     frequency_responses,
@@ -47,13 +47,17 @@ def _direct(spec, name, design, omega, load):
     C = design.Kp + design.Kd * s
     lam = nom.den[-1] / nom.torque_num[-1]
     D = 1.0 + (P / Pn - 1.0) * Q + P * C
+    L = P * (C + Q / Pn) / (1 - Q)
     return {
         "H_ry": (lam + design.Kp) * P / D,
         "H_dy": (1 - Q) * P / D,
         "H_ny": -P * (C + Q / Pn) / D,
         "H_ru": (lam + design.Kp) / D,
         "H_qly": (1 - Q) * Pql / (1.0 + (Pact / Pn - 1.0) * Q + Pact * C),
-        "L": P * (C + Q / Pn) / (1 - Q),
+        "L": L,
+        "S": 1.0 / (1.0 + L),
+        "T": L / (1.0 + L),
+        "H_nu": -(C + Q / Pn) / D,
     }[name]
 
 

@@ -25,6 +25,7 @@ from scipy.linalg import matrix_balance
 from scipy.optimize import linear_sum_assignment
 
 from seaopt.loop import systems
+from seaopt.loop.characteristic import characteristic_polynomial
 from seaopt.loop.controller import BUTTERWORTH2, Design, QFilter
 from seaopt.loop.model import TABLE1, Actuator, Load, lumped_actuator, three_body_actuator
 from seaopt.loop.poly import real_coeffs
@@ -32,7 +33,6 @@ from seaopt.loop.responses import (
     MAPS,
     LoopSpec,
     casadi_map,
-    characteristic_polynomial,
     frequency_response,
 )
 

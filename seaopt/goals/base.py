@@ -21,9 +21,11 @@ follow from it here and nowhere else.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
+import casadi as ca
 import numpy as np
 
 from ..errors import ValidationError
@@ -31,10 +33,12 @@ from ..errors import ValidationError
 if TYPE_CHECKING:  # the contexts import the loop layer only; kept out of the runtime import graph
     from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
     from .control import ControlScenario
+    from .view import GoalView
 
-__all__ = ["Sense", "Goal", "BACKOFF", "check_level"]
+__all__ = ["Sense", "Scale", "Goal", "BACKOFF", "check_level"]
 
 Sense = Literal["min", "max"]
+Scale = Literal["ratio", "db", "offset"]
 
 #: levels are tightened by this fraction inside the NLP so that the exact check, which is strict,
 #: is not failed by IPOPT's own constraint tolerance
@@ -58,9 +62,14 @@ class Goal:
     ----------
     level : float
         The required level, in :attr:`unit`.
+    soft : bool
+        A soft goal is an objective, not a constraint: ``tune`` minimises the worst
+        :meth:`normalised_value` of the soft goals subject to the hard ones (systune's form);
+        the exact check reports it but does not require it.
     """
 
     level: float
+    soft: bool = field(default=False, kw_only=True)
 
     #: problem-file key in ``[requirements]``
     key: ClassVar[str]
@@ -78,9 +87,31 @@ class Goal:
     tolerance: ClassVar[tuple[float, float]]
     #: ``False`` for a goal that does not depend on the load (evaluated once, reported per scenario)
     per_scenario: ClassVar[bool] = True
+    #: problem-file keys in ``[requirements]`` that are options of this goal (e.g. ``disk_skew``)
+    option_keys: ClassVar[tuple[str, ...]] = ()
+    #: the level ``key = true`` stands for (``None``: the goal takes numbers only)
+    true_level: ClassVar[float | None] = None
+    #: ``False`` for a goal whose problem-file value is not a number (``[[requirements.bound]]``)
+    numeric: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "level", check_level(self.key, self.level, *self.bounds, self.unit))
+
+    @classmethod
+    def make(cls, level: float, options: Mapping[str, Any]) -> Goal:
+        """The goal at ``level`` with its :attr:`option_keys` taken from ``options`` (default: none)."""
+        return cls(level)
+
+    @classmethod
+    def from_value(cls, value: Any, options: Mapping[str, Any]) -> Goal:
+        """The goal of a problem-file value: a level, or ``true`` for :attr:`true_level`."""
+        if value is True and cls.true_level is not None:
+            value = cls.true_level
+        return cls.make(value, options)
+
+    def file_value(self) -> Any:
+        """What :meth:`from_value` rebuilds this goal from (its level by default)."""
+        return self.level
 
     # ------------------------------------------------------------------ sense, derived once
     def slack(self, value: float) -> float:
@@ -96,6 +127,44 @@ class Goal:
     def normalised(self, value: Any) -> Any:
         """Relative slack ``slack / max(|level|, 1e-12)`` (>= 0 when met), the guess's scale."""
         return self.slack(value) / max(abs(self.level), 1e-12)
+
+    @property
+    def scale(self) -> Scale:
+        """How the level is compared (:meth:`normalised_value`).
+
+        ``"db"`` for levels in dB, ``"offset"`` where a level may be 0 and the value change sign,
+        ``"ratio"`` otherwise.
+        """
+        return "db" if self.unit == "dB" else "ratio"
+
+    def normalised_value(self, value: Any) -> Any:
+        """The value against the level, ``<= 1`` when met (systune's normalised goal value).
+
+        ``"ratio"``: ``value / level`` (max) or ``level / value`` (min); ``"db"``: the same of
+        the magnitudes, ``10^(+-(value - level) / 20)``; ``"offset"``: ``1 + value - level`` (max)
+        or ``1 + level - value`` (min). Works on arrays.
+        """
+        v = np.asarray(value, dtype=float)
+        sign = 1.0 if self.sense == "max" else -1.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if self.scale == "db":
+                out = 10.0 ** (sign * (v - self.level) / 20.0)
+            elif self.scale == "offset":
+                out = 1.0 + sign * (v - self.level)
+            elif self.sense == "max":
+                out = v / self.level if self.level > 0.0 else np.where(v <= 0.0, 0.0, np.inf)
+            else:
+                out = np.where(v > 0.0, self.level / v, np.inf)
+        return float(out) if np.ndim(out) == 0 else out
+
+    def relaxed(self, level: Any, t: Any) -> Any:
+        """The level a soft goal's rows use when its normalised value may reach ``t`` (symbolic)."""
+        sign = 1.0 if self.sense == "max" else -1.0
+        if self.scale == "db":
+            return level + sign * 20.0 * ca.log10(t)
+        if self.scale == "offset":
+            return level + sign * (t - 1.0)
+        return level * t if self.sense == "max" else level / t
 
     def nlp_level(self) -> float:
         """The level the NLP states: tightened by :data:`BACKOFF` towards feasibility."""
@@ -132,3 +201,7 @@ class Goal:
 
     def exchange(self, x: ExchangeContext) -> None:  # noqa: B027 - optional hook
         """Move this goal's parametric samples onto what the exact check found between them."""
+
+    def view(self, spec: Any, design: Any, loads: tuple[Any, ...]) -> tuple[GoalView, ...]:
+        """The goal against its bound at every load, as figure data (default: no figure)."""
+        return ()

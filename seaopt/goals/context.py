@@ -112,6 +112,8 @@ class StartContext:
     design: Design
     scenarios: tuple[ScenarioMetrics, ...]
     design_point: ScenarioMetrics
+    #: the worst normalised value of the soft goals at the design (the start of ``t``)
+    soft: float = 1.0
 
 
 @dataclass
@@ -165,6 +167,8 @@ class RowBuilder:
         self.row_rules: list[Callable[[Any, np.ndarray], None]] = []
         self.certificates: list[Callable[[Any], str | None]] = []
         self.state: dict[str, Any] = {}
+        #: the goal whose rows are being added (set by the NLP around each :meth:`Goal.rows`)
+        self.current: Any = None
         self._maps: dict[tuple[str, bool], ca.Function] = {}
         self.bands = bands(grid.size)
         self.loads = self.parameter("I_l", n_scenarios)
@@ -191,8 +195,15 @@ class RowBuilder:
         return p
 
     def level(self, goal: Any) -> ca.SX:
-        """The backed-off level of ``goal`` as a parameter."""
-        return self.parameter(f"level:{goal.key}", 1)
+        """The backed-off level of ``goal`` as a parameter; for a soft goal relaxed by :meth:`soft_bound`."""
+        level = self.parameter(f"level:{goal.key}", 1)
+        return goal.relaxed(level, self.soft_bound()) if goal.soft else level
+
+    def soft_bound(self) -> ca.SX:
+        """``t``, the bound on every soft goal's normalised value (the soft objective minimises it)."""
+        if "soft:t" not in self.state:
+            self.state["soft:t"] = self.variable("soft:t", 1, 1e-6, 1e6, start=lambda s: np.array([s.soft]))
+        return self.state["soft:t"]
 
     def add(self, name: str, expr: ca.SX, lo: float, hi: float) -> slice:
         """Rows ``lo <= expr <= hi``; returns where they sit in ``g``."""
@@ -208,6 +219,8 @@ class RowBuilder:
 
         ``owner`` (a goal key) is credited with that variable's bound multiplier.
         """
+        if self.current is not None and self.current.soft:
+            return  # an exact bound of a soft goal would make it hard
         self.bound_rules.append(rule)
         self.bound_owners[variable] = owner
 
@@ -217,6 +230,8 @@ class RowBuilder:
 
     def on_certificate(self, rule: Callable[[Any], str | None]) -> None:
         """``rule(problem)``: a message when an exact bound proves the problem infeasible, else None."""
+        if self.current is not None and self.current.soft:
+            return  # a soft goal cannot make the problem infeasible
         self.certificates.append(rule)
 
     def x_index(self, name: str) -> slice:

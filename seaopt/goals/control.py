@@ -33,7 +33,8 @@ from ..loop.responses import LoopSpec
 from ..loop.sampled import first_crossings
 from ..loop.systems import channel_response, closed_loop, loop_gain_system
 
-__all__ = ["ControlScenario", "RANGE", "DENSE", "EPS_DC", "first_dense_crossing", "hinf_norm"]
+__all__ = ["ControlScenario", "RANGE", "DENSE", "EPS_DC", "first_dense_crossing", "hinf_norm", "peak_of",
+           "refined_max", "map_peak"]
 
 RANGE = (1e-3, 1e7)
 DENSE = np.geomspace(*RANGE, 20001)
@@ -158,22 +159,27 @@ class ControlScenario:
         return float(np.min(wgc)) if wgc.size else math.nan
 
 
-def peak_of(h: Callable[[np.ndarray], np.ndarray], dc: float) -> float:
-    """``sup |h(jw)|`` over ``w >= 0``: the maximum on :data:`DENSE`, refined between its neighbours.
-
-    ``dc`` is the value at ``w = 0`` (the supremum includes it).
-    """
+def refined_max(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray) -> float:
+    """``max f`` on ``grid`` [rad/s], refined by a bounded search between the maximum's neighbours."""
     from scipy.optimize import minimize_scalar
 
-    mag = np.abs(h(DENSE))
-    i = int(np.argmax(mag))
-    best = float(mag[i])
-    if 0 < i < DENSE.size - 1:
-        res = minimize_scalar(lambda x: -float(np.abs(h(np.array([math.exp(x)])))[0]),
-                              bounds=(math.log(DENSE[i - 1]), math.log(DENSE[i + 1])), method="bounded",
+    values = np.asarray(f(grid), dtype=float)
+    i = int(np.argmax(values))
+    best = float(values[i])
+    if 0 < i < grid.size - 1:
+        res = minimize_scalar(lambda x: -float(np.asarray(f(np.array([math.exp(x)])))[0]),
+                              bounds=(math.log(grid[i - 1]), math.log(grid[i + 1])), method="bounded",
                               options={"xatol": 1e-12})
         best = max(best, float(-res.fun))
-    return max(best, abs(dc))
+    return best
+
+
+def peak_of(h: Callable[[np.ndarray], np.ndarray], dc: float, grid: np.ndarray = DENSE) -> float:
+    """``sup |h(jw)|`` over ``w >= 0``: the maximum on ``grid`` (:data:`DENSE`), refined.
+
+    ``dc`` is the value at ``w = 0`` (the supremum includes it; pass 0 for a band above DC).
+    """
+    return max(refined_max(lambda w: np.abs(h(w)), grid), abs(dc))
 
 
 def map_peak(spec: LoopSpec, design: Design, load: Load | None, name: str) -> float:

@@ -30,6 +30,7 @@ from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
 from .control import ControlScenario
 from .effort_rule import EffortRule
 from .sampling import N_REFINE
+from .view import Curve, GoalView
 
 __all__ = ["NominalEffort", "LoadedEffort", "effort_peak", "EFFORT_MAPS"]
 
@@ -77,7 +78,7 @@ class NominalEffort(Goal):
 
     def rows(self, b: RowBuilder) -> None:
         level = b.level(self)
-        if b.fit is not None and b.spec.delay == 0.0:
+        if b.fit is not None and b.spec.delay == 0.0 and not self.soft:  # the exact bound is hard
             rule = EffortRule(b.spec, b.fit, b.fit.lo, b.fit.hi)  # type: ignore[attr-defined]
             if rule.monotone:
                 self._bound(b, rule)
@@ -114,6 +115,13 @@ class NominalEffort(Goal):
         b.state[f"{self.key}:kp_max"] = kp_max
         b.on_bounds(bound, self.key, "Kp")
         b.on_certificate(certificate)
+
+    def view(self, spec: Any, design: Any, loads: tuple[Any, ...]) -> tuple[GoalView, ...]:
+        w = np.geomspace(1e-1, 1e6, 1400)
+        h = np.abs(response_function(spec, "H_ru", design, None)(w))
+        curves = (Curve("nominal loop", w, np.asarray(db(h))),)
+        return (GoalView(f"goal_{self.key}", f"{self.label} (limit {self.level:g} dB)", "frequency [rad/s]",
+                         "|H_ru^n(jw)| [dB]", curves, Curve("limit", w, np.full(w.size, self.level)), "max"),)
 
     def exchange(self, x: ExchangeContext) -> None:
         if self.key in x.violated and f"{self.key}:rule" not in x.state:

@@ -23,6 +23,7 @@ from .base import Goal, Sense
 from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
 from .control import ControlScenario, map_peak
 from .sampling import N_REFINE, moved
+from .view import Curve, GoalView, load_label
 
 __all__ = ["PeakGoal", "PeakRy", "PeakDy", "PeakNy"]
 
@@ -58,6 +59,14 @@ class PeakGoal(Goal):
                   -math.inf, 0.0)
             # the supremum includes w = 0, below the grid: the exact DC limit as its own row
             b.add(f"{self.key}:dc[{i}]", b.dc(self.map_name, b.loads[i]) ** 2 / bound - 1.0, -math.inf, 0.0)
+
+    def view(self, spec: Any, design: Any, loads: tuple[Any, ...]) -> tuple[GoalView, ...]:
+        w = np.geomspace(1e-1, 1e6, 1400)
+        curves = tuple(Curve(load_label(ld), w, np.asarray(db(np.abs(
+            response_function(spec, self.map_name, design, ld)(w))))) for ld in loads)
+        limit = Curve("limit", w, np.full(w.size, self.level))
+        return (GoalView(f"goal_{self.key}", f"{self.label} (limit {self.level:g} dB)", "frequency [rad/s]",
+                         f"{self.label} [dB]", curves, limit, "max"),)
 
     def exchange(self, x: ExchangeContext) -> None:
         if self.key not in x.violated:

@@ -25,9 +25,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
+from .characteristic import characteristic_polynomial
 from .controller import Design
 from .model import Load
-from .responses import LoopSpec, characteristic_polynomial, dc_value, response_function
+from .responses import LoopSpec, dc_value, response_function
 from .sampled import db, expected_origin_poles
 
 __all__ = [

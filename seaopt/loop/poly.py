@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["polymul", "polyadd", "polyscale", "polyval", "strip_origin", "real_coeffs", "Leading"]
+__all__ = ["polymul", "polyadd", "polyscale", "polyval", "strip_origin", "real_coeffs", "Leading", "Rational"]
 
 Coeffs = list[Any]
 
@@ -169,3 +169,58 @@ class Leading:
         if self.order == 0:
             return self.coef
         return float(np.copysign(np.inf, float(self.coef)))
+
+
+class Rational:
+    """A ratio of polynomials ``num / den`` (coefficients highest power first), exact arithmetic.
+
+    Evaluating a map of :mod:`seaopt.loop.responses` on these values gives its numerator and
+    denominator without writing them out by hand. Common factors are not cancelled, so degrees
+    grow with every sum; signs on the ``j w`` axis are unaffected (a common factor ``F`` adds
+    ``|F(j w)|^2 >= 0``).
+    """
+
+    __slots__ = ("num", "den")
+
+    def __init__(self, num: Sequence[Any], den: Sequence[Any] = (1.0,)) -> None:
+        self.num, self.den = list(num), list(den)
+
+    @staticmethod
+    def ratio(num: Sequence[Any], den: Sequence[Any]) -> Rational:
+        """``num / den`` as a :class:`Rational`."""
+        return Rational(num, den)
+
+    @staticmethod
+    def lift(x: Any) -> Rational:
+        """``x`` as a :class:`Rational` (a constant has denominator 1)."""
+        return x if isinstance(x, Rational) else Rational([x])
+
+    def __add__(self, other: Any) -> Rational:
+        o = Rational.lift(other)
+        if self.den == o.den:
+            return Rational(polyadd(self.num, o.num), self.den)
+        return Rational(polyadd(polymul(self.num, o.den), polymul(o.num, self.den)), polymul(self.den, o.den))
+
+    __radd__ = __add__
+
+    def __neg__(self) -> Rational:
+        return Rational(polyscale(self.num, -1.0), self.den)
+
+    def __sub__(self, other: Any) -> Rational:
+        return self + (-Rational.lift(other))
+
+    def __rsub__(self, other: Any) -> Rational:
+        return Rational.lift(other) - self
+
+    def __mul__(self, other: Any) -> Rational:
+        o = Rational.lift(other)
+        return Rational(polymul(self.num, o.num), polymul(self.den, o.den))
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, other: Any) -> Rational:
+        o = Rational.lift(other)
+        return Rational(polymul(self.num, o.den), polymul(self.den, o.num))
+
+    def __rtruediv__(self, other: Any) -> Rational:
+        return Rational.lift(other) / self

@@ -33,7 +33,7 @@ import numpy as np
 from .controller import Design, QFilter, check_proper, feedforward_gain
 from .cx import Cx
 from .model import Actuator, Load, check_nonnegative, loaded_plant
-from .poly import Leading, polyadd, polymul, polyval
+from .poly import Leading, polymul, polyval
 
 __all__ = [
     "MAPS",
@@ -52,11 +52,10 @@ __all__ = [
     "casadi_map",
     "dc_value",
     "casadi_dc_value",
-    "characteristic_polynomial",
 ]
 
 #: Names of the closed-loop maps, in a fixed order.
-MAPS = ("H_ry", "H_dy", "H_ny", "H_ru", "H_qly", "L")
+MAPS = ("H_ry", "H_dy", "H_ny", "H_ru", "H_qly", "L", "S", "T", "H_nu")
 
 
 @dataclass(frozen=True)
@@ -235,6 +234,24 @@ def loop_gain(f: Factors) -> Any:
     return f.P * (f.C + f.Q / f.Pn) / f.Sq
 
 
+def sensitivity(f: Factors) -> Any:
+    """Sensitivity at the plant input ``S = 1 / (1 + L) = (1 - Q) / D``."""
+    return f.Sq / return_difference(f)
+
+
+def complementary(f: Factors) -> Any:
+    """Complementary sensitivity ``T = L / (1 + L) = P (C + Q P_n^-1) / D`` (``T = -H_ny``)."""
+    return f.P * (f.C + f.Q / f.Pn) / return_difference(f)
+
+
+def h_nu(f: Factors) -> Any:
+    """Noise to command ``H_nu = -(C + Q P_n^-1) / D``: what torque-sensor noise does to ``u``.
+
+    The PD differentiates the measured torque, so for ``K_d > 0`` it grows like ``K_d w``.
+    """
+    return -(f.C + f.Q / f.Pn) / return_difference(f)
+
+
 MAP_FUNCTIONS: dict[str, Callable[[Factors], Any]] = {
     "H_ry": h_ry,
     "H_dy": h_dy,
@@ -242,6 +259,9 @@ MAP_FUNCTIONS: dict[str, Callable[[Factors], Any]] = {
     "H_ru": h_ru,
     "H_qly": h_qly,
     "L": loop_gain,
+    "S": sensitivity,
+    "T": complementary,
+    "H_nu": h_nu,
 }
 
 
@@ -414,34 +434,3 @@ def casadi_dc_value(spec: LoopSpec, name: str, nominal: bool = False, d_l: float
         raise ValueError(f"{name} is unbounded at s = 0 for this loop")
     value = lead.coef if lead.order == 0 else ca.SX(0.0)
     return ca.Function(f"{name}_dc", [Kp, Kd, wc, I_l], [value], ["Kp", "Kd", "wc", "I_l"], ["dc"])
-
-
-def characteristic_polynomial(spec: LoopSpec, design: Design, load: Load | None) -> np.ndarray:
-    """Closed-loop characteristic polynomial, highest power first.
-
-    ``chi = D * den(Q) * den(P) * num(P_n)``; with ``P = N_p / D_p``,
-    ``P_n = N_n / D_n``, ``Q = N_q / D_q`` and ``C = c(s)``:
-
-        chi = (D_q - N_q) D_p N_n + N_p (N_q D_n + c D_q N_n)
-
-    It ignores ``spec.delay`` (a delay has no characteristic polynomial; see
-    :func:`seaopt.loop.metrics.stability`). Its roots are the poles of the minimal loop
-    (plant with the factor ``s``
-    cancelled, controller of order ``deg D_q + deg N_n``). A test holds
-    ``chi(jw)`` to ``D(jw) D_q D_p N_n`` from :func:`return_difference`.
-    """
-    nom, filt = spec.nominal, spec.filt
-    if load is None:
-        Np, Dp = list(nom.torque_num), list(nom.den)
-    else:
-        Np, Dp = loaded_plant(spec.actuator, load.I_l, load.d_l)
-    Nn, Dn = list(nom.torque_num), list(nom.den)
-    Nq, Dq, Sq = filt.num(design.wc), filt.den(design.wc), filt.complement_num(design.wc)
-    c = [design.Kd, design.Kp]
-    if not filt.active:  # PD only: no DOB states, chi = D_p + N_p c
-        arr = np.asarray(polyadd(Dp, polymul(Np, c)), dtype=float)
-        return arr[np.flatnonzero(arr)[0]:]
-    chi = polyadd(polymul(Sq, Dp, Nn), polymul(Np, polyadd(polymul(Nq, Dn), polymul(c, Dq, Nn))))
-    arr = np.asarray(chi, dtype=float)
-    nz = np.flatnonzero(arr)
-    return arr[nz[0]:]

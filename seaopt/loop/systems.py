@@ -370,17 +370,25 @@ def map_response_function(
             return s * velocity + s * s * acceleration
 
         return qly
-    if name == "L":
+    if name in ("L", "S", "T"):
         lg = loop_gain_system(spec, design, load)
-        return lambda omega: channel_response(lg, "u_return", "tau_m", omega)
+        if name == "L":
+            return lambda omega: channel_response(lg, "u_return", "tau_m", omega)
+        # the loop gain of the opened diagram, closed here: 1 / (1 + L) and L / (1 + L)
+        sens = ct.feedback(ct.ss([], [], [], [[1.0]]), lg)
+        comp = ct.feedback(lg, ct.ss([], [], [], [[1.0]]))
+        sys = sens if name == "S" else comp
+        return lambda omega: channel_response(sys, sys.output_labels[0], sys.input_labels[0], omega)
     cl = closed_loop(spec, design, load)
-    if name == "H_ny":
-        def ny(omega: np.ndarray) -> np.ndarray:
+    if name in ("H_ny", "H_nu"):
+        out = "y" if name == "H_ny" else "u"
+
+        def noise(omega: np.ndarray) -> np.ndarray:
             w = np.atleast_1d(np.asarray(omega, dtype=float))
             s = 1j * w
-            return channel_response(cl, "y", "n", w) + s * channel_response(cl, "y", "n_dot", w)
+            return channel_response(cl, out, "n", w) + s * channel_response(cl, out, "n_dot", w)
 
-        return ny
+        return noise
     out, inp = {"H_ry": ("y", "r"), "H_dy": ("y", "d"), "H_ru": ("u", "r")}[name]
     return lambda omega: channel_response(cl, out, inp, omega)
 
@@ -389,7 +397,7 @@ def closed_loop_poles(spec: LoopSpec, design: Design, load: Load | None = None) 
     """Eigenvalues of the interconnection's ``A`` matrix [rad/s].
 
     Every block is minimal, so their number equals the degree of
-    :func:`seaopt.loop.responses.characteristic_polynomial`. For a free load one
+    :func:`seaopt.loop.characteristic.characteristic_polynomial`. For a free load one
     of them is at the origin (the DOB integrator cancels the load's zero).
     """
     return np.linalg.eigvals(closed_loop(spec, design, load).A)

@@ -17,6 +17,7 @@ from .damping import damping_rule as damping_rule
 from .dk import dk_figures as dk_figures
 from .frequency import bode_family as bode_family
 from .frequency import nyquist as nyquist
+from .goals import goal_figures as goal_figures
 from .landscape import objective_landscape as objective_landscape
 from .landscape import requirement_label as requirement_label
 from .mu import mu_curves as mu_curves
@@ -25,4 +26,5 @@ from .time import frf_overlay as frf_overlay
 from .time import time_window as time_window
 
 __all__ = ["objective_landscape", "bode_family", "nyquist", "damping_rule", "save", "requirement_label",
-           "time_window", "frf_overlay", "mu_curves", "uncertainty_cover", "dk_figures"]
+           "time_window", "frf_overlay", "mu_curves", "uncertainty_cover", "dk_figures",
+           "goal_figures"]

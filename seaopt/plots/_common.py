@@ -29,10 +29,13 @@ MAP_TITLES = {
     "H_ru": "effort (plant input per reference)",
     "H_qly": "transparency (torque per imposed load motion)",
     "L": "loop gain (broken at the plant input)",
+    "S": "sensitivity 1/(1 + L)",
+    "T": "complementary sensitivity L/(1 + L)",
+    "H_nu": "noise to motor command",
 }
 #: unit of each map's magnitude (the reference of its dB)
 MAP_UNITS = {"H_ry": "N m/N m", "H_dy": "N m/N m", "H_ny": "N m/N m", "H_ru": "N m/N m",
-             "H_qly": "N m/rad", "L": "-"}
+             "H_qly": "N m/rad", "L": "-", "S": "-", "T": "-", "H_nu": "N m/N m"}
 _TINY = 1e-300  # floor of magnitudes before the dB: an exact zero stays a finite point of the curve
 
 

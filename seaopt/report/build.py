@@ -207,6 +207,21 @@ def printed_vs_computed(data: ReportData) -> list[list[Any]]:
 
 # --------------------------------------------------------------------------- sections
 
+def passivity_table(data: ReportData) -> str:
+    """Every controller's interaction port: where it is active and its worst ``cos(arg Z_p)``."""
+    from ..loop.passivity import passivity
+
+    load = data.problem.objective.design_load
+    rows = []
+    for c in data.controllers:
+        p = passivity(c.spec, c.design, load)
+        changes = ", ".join(f"{w:.4g}" for w in p.crossings)
+        active = "none" if p.passive else (f"0 ... {changes}" if len(p.crossings) == 1 else changes)
+        rows.append([c.label, "yes" if p.passive else "no", active, p.index, p.worst_omega])
+    return md_table(["controller", "passive", "active band [rad/s] (sign changes)", "worst cos(arg Z_p)",
+                     "at [rad/s]"], rows)
+
+
 def frequency_section(data: ReportData, out: Path, progress: Progress) -> Section:
     """The frequency-domain figures: landscape, damping rule, Bode families, Nyquist."""
     from .. import plots
@@ -340,6 +355,14 @@ def _markdown(data: ReportData, sections: Sequence[Section], elapsed: float) -> 
         "of Table 1's I_m; the DOB keeps the lumped model):",
         "",
         robustness_summary(data),
+        "",
+        "## Passivity of the interaction port",
+        "",
+        "The actuator as the load feels it, `Z_p = -H_qly / s` (positive real part: it dissipates; the PD "
+        "loop without DOB is passive at every frequency). The DOB makes the port active from DC up to a "
+        "crossing; `passive = true` with `passive_above` in `[requirements]` bounds that crossing.",
+        "",
+        passivity_table(data),
         "",
         "## Metrics per controller and load (lumped plant)",
         "",

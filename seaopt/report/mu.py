@@ -51,8 +51,8 @@ def _study(problem: TuningProblem, tuned: tuple[Design, Design] | None, synthesi
     from ..robust.mu_study import mu_study
 
     what = "the mu NLP" if tuned else "tuning two designs, the mu NLP"
-    progress(f"mu-analysis of four designs ({what}) ...")
-    study = mu_study(problem, tuned=tuned)
+    progress(f"mu-analysis of the designs ({what}) ...")
+    study = mu_study(problem, tuned=tuned, progress=progress)
     optimum = next(d.design for d in study.designs if d.name == "seaopt")
     md = ["## mu-analysis over the load range", "", mu_study_markdown(study)]
     data: dict[str, Any] = {"mu": study.to_dict()}
@@ -65,12 +65,8 @@ def _study(problem: TuningProblem, tuned: tuple[Design, Design] | None, synthesi
 
         progress("D-K mu-synthesis (report section 3.2): K and D steps, then the exact, sampled and "
                  "simulated checks ...")
-        dk = dk_study(problem, optimum=optimum)
-        # dk_study reports nothing while it runs; its record says afterwards how the time went
-        for it in dk.dk.iterations:
-            progress(f"  D-K iteration {it.iteration}: gamma {it.gamma:.4g}, mu peak {it.mu_peak:.4g} "
-                     f"({it.elapsed_s:.1f} s)")
-        progress(f"  {dk.dk.stop_reason}; the mu controller in the analysis above ...")
+        dk = dk_study(problem, optimum=optimum, progress=progress)  # a line per iteration and check
+        progress("the mu controller in the analysis above ...")
         view = analyse_controller(problem, study.setup, "mu controller", dk.dk.controller)
         md += ["", "# mu-synthesis by D-K iteration", "", dk_study_markdown(dk), "",
                "## The mu controller in the analysis above", "", _controller_row(view, study)]

@@ -46,13 +46,15 @@ def compute_time_domain(
     spec, o = options.spec, options
     variants = comparison_designs(tuned.design, spec)
     progress(f"time domain: {len(variants)} chirps of {o.chirp_duration:g} s ...")
-    runs = chirp_experiment(problem, variants, spec, duration=o.chirp_duration, seed=o.seed)
+    runs = chirp_experiment(problem, variants, spec, duration=o.chirp_duration, seed=o.seed,
+                            progress=lambda line: progress(f"time domain: {line}"))
+    progress(f"time domain: H1 estimates of {len(runs)} chirps ...")
     windows = {k: window(r, *o.window) for k, r in runs.items()}
     frf = {k: frf_estimate(r) for k, r in runs.items()}
     del runs  # 10 arrays of 800,000 samples per run
-    progress("time domain: reference and disturbance steps ...")
     steps = {}
-    for name, v in variants.items():
+    for i, (name, v) in enumerate(variants.items()):
+        progress(f"time domain: reference and disturbance steps {i + 1}/{len(variants)}: {name} ...")
         st = step_experiment(problem, v.design, v.spec or spec, seed=o.seed, filt=v.filt,
                              duration=o.step_duration)
         steps[name] = (st.reference, st.disturbance)

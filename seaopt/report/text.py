@@ -55,14 +55,18 @@ def evaluation_text(ev: Evaluation) -> str:
         ],
     )
     reqs = format_table(
-        ["requirement", "limit", "worst value", "slack", "unit", "holds"],
+        ["requirement", "limit", "worst value", "slack", "unit", "normalised", "holds"],
         [
             [_label(r), f"{'>=' if r.sense == 'min' else '<='} {_fmt(r.limit)}", r.value, r.slack,
-             r.unit, r.holds]
+             r.unit, r.normalised, ("soft: " if r.soft else "") + ("yes" if r.holds else "NO")]
             for r in ev.requirements
         ],
     )
-    verdict = "all requirements hold" if ev.feasible else "VIOLATED: " + ", ".join(ev.violated)
+    hard = "all hard requirements hold" if any(r.soft for r in ev.requirements) else "all requirements hold"
+    verdict = hard if ev.feasible else "VIOLATED: " + ", ".join(ev.violated)
+    if any(r.soft for r in ev.requirements):
+        verdict += (f"; worst normalised soft goal {ev.soft_objective:.6g} (<= 1: every soft goal met; "
+                    "tune minimises it)")
     origin = (
         "stable: poles of the minimal loop; 'stable' allows the one marginal mode at s = 0 of a free "
         "load (DOB integrator cancelling the load's zero)."

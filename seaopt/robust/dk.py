@@ -14,8 +14,10 @@ The iteration (report section 2.3; Zhou, Doyle and Glover, 1996, ch. 11) alterna
   minimum phase hold by construction and are re-checked).
 
 It stops when the mu peak improves by less than ``tol`` (relative) or after ``max_iter`` K steps, and
-returns the controller of the lowest mu peak. Frequencies are normalised by ``omega_scale`` during the
-iteration (conditioning of SB10AD); every result is in physical frequency.
+returns the controller of the lowest mu peak; an optional ``progress`` callback receives a line as each
+iteration starts and one with its gamma, mu peak and time as it ends (the result is data only).
+Frequencies are normalised by ``omega_scale`` during the iteration (conditioning of SB10AD); every
+result is in physical frequency.
 
 The SEA's generalised plant and its D-K problem are in :mod:`seaopt.robust.dk_plant`.
 """
@@ -24,7 +26,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -227,7 +229,7 @@ def _check_args(P: ct.StateSpace, blocks: Sequence[tuple[int, int]], nmeas: int,
 def dk_iteration(
     P: ct.StateSpace, blocks: Sequence[tuple[int, int]], nmeas: int, ncon: int, omega: np.ndarray, *,
     fit_order: int = 4, max_iter: int = 5, tol: float = 5e-3, omega_scale: float = 1.0,
-    gamma_rtol: float = 1e-3, reduce_to: int | None = None,
+    gamma_rtol: float = 1e-3, reduce_to: int | None = None, progress: Callable[[str], None] | None = None,
 ) -> DKResult:
     """mu-synthesis by D-K iteration (module docstring).
 
@@ -254,6 +256,10 @@ def dk_iteration(
         Relative width of the gamma bisection.
     reduce_to : int, optional
         Also return a balanced truncation of the controller to this order.
+    progress : callable, optional
+        Receives one line of text as each iteration starts (``"D-K iteration 2/5: K step (SB10AD)
+        and D step ..."``) and one as it ends (``"D-K iteration 2/5: gamma 1.627, mu peak 1.627,
+        11.3 s"``), then the stop reason; ``None``: silent.
 
     Returns
     -------
@@ -276,6 +282,8 @@ def dk_iteration(
     Ps, gamma0, stop = Pn, 1.0, f"reached max_iter = {max_iter}"
     for k in range(max_iter):
         start = time.perf_counter()
+        if progress is not None:
+            progress(f"D-K iteration {k + 1}/{max_iter}: K step (SB10AD) and D step ...")
         kstep = hinf_bisection(Ps, nmeas, ncon, rtol=gamma_rtol, gamma_start=gamma0)
         K = kstep.controller
         bound = _mu(Pn.lft(K, ncon, nmeas), w, blocks)
@@ -285,6 +293,9 @@ def dk_iteration(
                                     time.perf_counter() - start))
         mus.append(bound)
         controllers.append(K)
+        if progress is not None:
+            progress(f"D-K iteration {k + 1}/{max_iter}: gamma {kstep.gamma:.4g}, mu peak {bound.peak:.4g}, "
+                     f"{iterations[-1].elapsed_s:.1f} s")
         if k and bound.peak > (1.0 - tol) * min(it.mu_peak for it in iterations[:-1]):
             stop = f"mu peak improved by less than tol = {tol:g}"
             break
@@ -292,6 +303,8 @@ def dk_iteration(
         fits = [fit_scaling(w, bound.d[:, j], fit_order, weight) for j in range(len(blocks) - 1)]
         Ps, gamma0 = scaled_plant(Pn, fits, blocks, nmeas, ncon), bound.peak
     best = int(np.argmin([it.mu_peak for it in iterations]))
+    if progress is not None:
+        progress(f"D-K stopped: {stop}; kept the controller of mu peak {iterations[best].mu_peak:.4g}")
     K = rescale(controllers[best], omega_scale)
     reduced, reduced_mu = None, None
     if reduce_to is not None and reduce_to < K.nstates:

@@ -25,6 +25,7 @@ The SEA's generalised plant (report Figs. 12-14, :func:`sea_plant`)
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -200,14 +201,16 @@ def sea_dk(
     plant: SEAParams, weights: DKWeights = DKWeights(), *, uncertainty: Uncertainty = "lft",
     uncertainty_weight: ct.StateSpace | None = None, omega: np.ndarray | None = None, fit_order: int = 2,
     max_iter: int = 4, tol: float = 5e-3, reduce_to: int | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> DKResult:
     """D-K iteration on :func:`sea_plant` (blocks :data:`SEA_BLOCKS`, 2 measurements, 1 control).
 
     ``omega`` defaults to 1e-4 ... 1e5 rad/s, 25 points per decade: with the LFT, mu tends to
     ``|M11(0)| = kappa1 / kappa0 = 0.992`` at DC (a free load's torque cannot be controlled there), so the
     grid reaches down to where that limit is attained; the synthesis runs in units of 1,000 rad/s.
+    ``progress`` (optional) receives the iteration's lines (:func:`seaopt.robust.dk.dk_iteration`).
     """
     P = sea_plant(plant, weights, uncertainty=uncertainty, uncertainty_weight=uncertainty_weight)
     w = np.logspace(-4, 5, 226) if omega is None else np.asarray(omega, dtype=float)
     return dk_iteration(P, SEA_BLOCKS, 2, 1, w, fit_order=fit_order, max_iter=max_iter, tol=tol,
-                        omega_scale=1e3, reduce_to=reduce_to)
+                        omega_scale=1e3, reduce_to=reduce_to, progress=progress)

@@ -17,12 +17,14 @@
   nonlinear simulation (:func:`seaopt.timedomain.simulate.simulate`, friction, noise, limiter and delay
   on and off).
 
-Everything is in SI units; frequencies in rad/s.
+An optional ``progress`` callback receives a line per D-K iteration and per check as the study runs;
+the study returns data only. Everything is in SI units; frequencies in rad/s.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -246,7 +248,7 @@ def _discretisation_lag(K: ct.StateSpace, Ts: float, omega: float, method: str) 
 
 
 def _simulations(plant: SEAParams, K: ct.StateSpace, Ts: float, load: Load, torque_limit: float,
-                 duration: float) -> tuple[SimulationCheck, ...]:
+                 duration: float, say: Callable[[str], None]) -> tuple[SimulationCheck, ...]:
     t = time_grid(duration, Ts)
     r = step(t, 1.0, 0.01)
     ideal: dict[str, Any] = {"friction": "none", "input_noise_var": 0.0, "measurement_noise_var": 0.0}
@@ -258,7 +260,9 @@ def _simulations(plant: SEAParams, K: ct.StateSpace, Ts: float, load: Load, torq
         ("friction + noise + limiter", "zoh", {}, 1, torque_limit)]
     controllers = {m: discrete_controller(K, Ts, m) for m in ("tustin", "zoh")}
     out = []
-    for label, method, opts, n_delay, limit in variants:
+    for i, (label, method, opts, n_delay, limit) in enumerate(variants):
+        say(f"D-K check: simulation {i + 1}/{len(variants)}: {label}, {method}, "
+            f"{n_delay} delay sample(s) ...")
         spec = SimulationSpec(Ts=Ts, delay_samples=n_delay, torque_limit=limit, **opts)
         res = simulate(plant, controllers[method], spec, r, load=load, progress=False)
         with np.errstate(invalid="ignore", over="ignore"):
@@ -292,6 +296,7 @@ def dk_study(
     loads: int = 7, I_l_range: tuple[float, float] = (0.04, 10.0), fit_order: int = 2, max_iter: int = 4,
     Ts: float = DEFAULT_TS, torque_limit: float = 30.0, sim_duration_s: float = 0.2,
     uncertainty: Uncertainty = "lft", uncertainty_weight: ct.StateSpace | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> DKStudy:
     """Design the report's mu controller by D-K iteration and check it (module docstring).
 
@@ -317,28 +322,36 @@ def dk_study(
         Load-uncertainty description of the synthesis (:func:`seaopt.robust.dk_plant.sea_plant`).
     uncertainty_weight : control.StateSpace, optional
         ``W_I`` of the cover (default :func:`seaopt.robust.dk_plant.load_uncertainty_weight`).
+    progress : callable, optional
+        Receives one line of text per D-K iteration as it starts and ends
+        (:func:`seaopt.robust.dk.dk_iteration`) and one before each check; ``None``: silent.
 
     Returns
     -------
     DKStudy
     """
+    say = progress or (lambda _: None)
     weights = DKWeights() if weights is None else weights
     plant = problem.plant
     dk = sea_dk(plant, weights, uncertainty=uncertainty, uncertainty_weight=uncertainty_weight,
-                fit_order=fit_order, max_iter=max_iter)
+                fit_order=fit_order, max_iter=max_iter, progress=progress)
     K = dk.controller
     sample = log_spaced_loads(*I_l_range, loads)
+    say(f"D-K check: exact scenarios (poles, margins) of the nominal plant and {loads} loads, "
+        "frequency content ...")
     scen = tuple(_scenario(plant, K, ld, weights.delay_s) for ld in (None, *sample))
     poles = np.linalg.eigvals(np.asarray(K.A, dtype=float))
     curves = _curves(plant, K, sample[0], optimum)
     ky = curves["K:mu"][1]
     names = ["mu", "previous", "PD only"] + (["seaopt"] if optimum is not None else [])
+    say("D-K check: sampled loop (tustin and zoh, 0 and 1 delay samples) ...")
     discrete = [DiscreteCheck(m, n, ld.I_l, _sampled_radius(plant, ld, discrete_controller(K, Ts, m), n))
                 for m in ("tustin", "zoh") for n in (0, 1) for ld in (sample[0], sample[-1])]
     i = int(np.argmax(np.abs(ky)))
     worst = min(scen, key=lambda c: c.delay_margin_s)
     lag = {m: _discretisation_lag(K, Ts, worst.crossover, m) for m in ("tustin", "zoh")} \
         if math.isfinite(worst.crossover) else {}
+    simulations = _simulations(plant, K, Ts, sample[0], torque_limit, sim_duration_s, say)
     return DKStudy(dk=dk, weights=weights, loop_delay_s=weights.delay_s, Ts=Ts, scenarios=scen,
                    robust=all(c.stable for c in scen), controller_order=K.nstates,
                    fastest_pole_rad_s=float(np.max(np.abs(poles))) if poles.size else 0.0,
@@ -347,5 +360,5 @@ def dk_study(
                    effort_peaks_db={n: float(db(np.max(np.abs(curves[f"u/r:{n}"])))) for n in names},
                    discretisation_lag_s=lag,
                    discrete=tuple(discrete),
-                   simulations=_simulations(plant, K, Ts, sample[0], torque_limit, sim_duration_s),
+                   simulations=simulations,
                    omega=_OMEGA, responses=curves)

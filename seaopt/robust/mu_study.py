@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -54,7 +55,8 @@ class MuDesign:
 
 
 def mu_designs(problem: TuningProblem, setup: RobustSetup, *, start: Design | None = None,
-               level: float | None = None) -> tuple[MuDesign, ...]:
+               level: float | None = None, progress: Callable[[str], None] | None = None,
+               ) -> tuple[MuDesign, ...]:
     """Solve the mu NLP and verify each design on ``problem``'s loads (exact evaluator).
 
     - ``"mu peak, report requirements"``: minimise the mu_RP peak subject to the report's
@@ -62,19 +64,27 @@ def mu_designs(problem: TuningProblem, setup: RobustSetup, *, start: Design | No
     - ``"mu peak, no requirements"``: minimise the mu_RP peak over the bounds only;
     - with ``level``: also ``"eq. 14 s.t. mu <= level"``, the report objective with the mu
       bound as a constraint on top of the requirements.
+
+    ``progress`` (optional) receives one line before each NLP (build, IPOPT solve, exact check).
     """
+    say = progress or (lambda _: None)
+    n = 2 if level is None else 3
+
     def verified(use: str, sol: MuSolve) -> MuDesign:
         d = sol.design
         return MuDesign(use, sol, evaluate(problem, Kp=d.Kp, Kd=d.Kd, wc=d.wc, check=False))
 
     out = []
+    say(f"mu NLP 1/{n}: mu peak, report requirements ...")
     nlp = MuNLP(problem, setup, "peak")
     d0, ld0 = nlp.start([start]) if start is not None else nlp.grid_start()
     out.append(verified("mu peak, report requirements", nlp.solve(d0, ld0)))
+    say(f"mu NLP 2/{n}: mu peak, no requirements ...")
     free = MuNLP(problem, setup, "peak", requirements=False)
     d1, ld1 = free.grid_start()
     out.append(verified("mu peak, no requirements", free.solve(d1, ld1)))
     if level is not None:
+        say(f"mu NLP 3/{n}: eq. 14 s.t. mu <= {level:g} ...")
         con = MuNLP(problem, setup, "constrained")
         out.append(verified(f"eq. 14 s.t. mu <= {level:g}", con.solve(d0, ld0, level=level)))
     return tuple(out)
@@ -160,7 +170,8 @@ def comparison_rows(designs: tuple[DesignMu, ...], evaluations: tuple[Evaluation
 def mu_study(problem: TuningProblem, designs: dict[str, Design] | None = None, *,
              robust_problem: TuningProblem | None = None, setup: RobustSetup | None = None,
              with_nlp: bool = True, level: float | None = None, pd_only: tuple[str, ...] = (),
-             tuned: tuple[Design, Design] | None = None) -> MuStudy:
+             tuned: tuple[Design, Design] | None = None,
+             progress: Callable[[str], None] | None = None) -> MuStudy:
     """mu-analysis of the standard designs (or ``designs``) and, optionally, the mu NLP.
 
     Parameters
@@ -184,26 +195,40 @@ def mu_study(problem: TuningProblem, designs: dict[str, Design] | None = None, *
     tuned : (Design, Design), optional
         With the default designs: the ``seaopt`` and ``robust`` designs when they are already
         tuned (e.g. by ``seaopt report``), instead of tuning them here.
+    progress : callable, optional
+        Receives one line of text before each tuning, mu-NLP solve (:func:`mu_designs`), design
+        analysis and the exact evaluations (``"mu-analysis 2/6: seaopt ..."``); ``None``: silent.
     """
     from ..loop.model import log_spaced_loads
     from ..tuning.solve import tune
 
+    say = progress or (lambda _: None)
     st = setup or robust_setup(problem.spec().nominal, LoadRange(d_l=problem.loads[0].d_l))
     rob = robust_problem or dataclasses.replace(
         problem, name=problem.name + "_mu", loads=log_spaced_loads(st.range.lo, st.range.hi, 7, st.range.d_l))
     named: list[tuple[str, Design, bool]] = []
     if designs is None:
-        optimum, robust = tuned or (tune(problem).design, tune(rob).design)
+        if tuned is None:
+            say(f"tuning {problem.name} at its design load ...")
+            optimum = tune(problem).design
+            say(f"tuning {rob.name} over {len(rob.loads)} loads ...")
+            robust = tune(rob).design
+        else:
+            optimum, robust = tuned
         named = [("previous", PREVIOUS_DESIGN, True), ("seaopt", optimum, True),
                  ("robust", robust, True), ("PD only", PREVIOUS_DESIGN, False)]
     else:
         named = [(k, v, k not in pd_only) for k, v in designs.items()]
     robust_design = next((d for n, d, _ in named if n == "robust"), None)
-    nlp = mu_designs(rob, st, start=robust_design, level=level) if with_nlp else ()
+    nlp = mu_designs(rob, st, start=robust_design, level=level, progress=progress) if with_nlp else ()
     named += [(d.use, d.solve.design, True) for d in nlp]
-    views = tuple(analyse_design(problem, st, n, d, dob=dob) for n, d, dob in named)
+    views = []
+    for i, (n, d, dob) in enumerate(named):
+        say(f"mu-analysis {i + 1}/{len(named)}: {n} ...")
+        views.append(analyse_design(problem, st, n, d, dob=dob))
+    say(f"exact scenario evaluation of {len(named)} designs at {len(rob.loads)} loads ...")
     rob_pd = dataclasses.replace(rob, filt=NO_DOB)
     evals = tuple(evaluate(rob if dob else rob_pd, Kp=d.Kp, Kd=d.Kd, wc=d.wc, check=False)
                   for _, d, dob in named)
-    return MuStudy(problem=problem.name, setup=st, actuator=problem.spec().nominal, designs=views,
+    return MuStudy(problem=problem.name, setup=st, actuator=problem.spec().nominal, designs=tuple(views),
                    evaluations=evals, nlp=nlp)

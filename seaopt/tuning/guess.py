@@ -117,12 +117,18 @@ def landscape(
     Kd = np.clip(np.asarray(kd_of(Kp), dtype=float).ravel(), 0.0, None)
     batch = GuessBatch(spec, Kp, Kd, wcs, OMEGA)
     slack: dict[str, np.ndarray] = {}
+    soft = np.zeros(Kp.size)  # the worst normalised value of the soft goals
     for goal in problem.requirements:
         worst = np.full(Kp.size, np.inf)
         for load in problem.loads if goal.per_scenario else problem.loads[:1]:
-            rel = goal.normalised(goal.sampled(batch, load))
+            value = goal.sampled(batch, load)
+            if goal.soft:
+                soft = np.maximum(soft, np.where(np.isnan(value), np.inf, goal.normalised_value(value)))
+                continue
+            rel = goal.normalised(value)
             worst = np.minimum(worst, np.where(np.isnan(rel), -np.inf, rel))
-        slack[goal.key] = worst
+        if not goal.soft:
+            slack[goal.key] = worst
     stable = np.ones(Kp.size, dtype=bool)
     for load in problem.loads:
         stable &= np.array([stability(spec, d, load).stable for d in batch.designs])
@@ -131,7 +137,7 @@ def landscape(
     wb = batch.first_crossing("H_ry", dload, batch.dc("H_ry", dload) / math.sqrt(2))
     w0 = batch.first_crossing("H_qly", dload, np.ones(Kp.size))
     w = problem.objective.weight
-    obj = w / wb + (1 - w) / w0
+    obj = soft if problem.requirements.soft else w / wb + (1 - w) / w0
     shape = KP.shape
     return Landscape(
         Kp=KP, wc=WC, Kd=Kd.reshape(shape),

@@ -125,7 +125,11 @@ class TuningNLP:
         b = self._design_variables(problem)
         f = self._objective(b)
         for goal in problem.requirements:
+            b.current = goal
             goal.rows(b)
+        b.current = None
+        if problem.requirements.soft:  # systune's form: the worst normalised soft goal, hard goals as rows
+            f = b.soft_bound()
         b.layout()
         self.builder = b
         x = ca.vertcat(*(blk.expr for blk in b.variables))

@@ -79,7 +79,8 @@ class TuneResult:
     design : Design
         The design returned (the optimum, or the least-violating design found).
     objective : float
-        Exact objective (report eq. 14) at the design load [s/rad].
+        Exact objective: report eq. 14 at the design load [s/rad], or with soft goals the worst of
+        their normalised values (:attr:`seaopt.evaluate.Evaluation.tuned_objective`).
     solver : SolverInfo
         Raw IPOPT status, iterations, build and solve times.
     initial_guess : GridPoint
@@ -119,8 +120,9 @@ class TuneResult:
     def __repr__(self) -> str:
         d = self.design
         bind = ", ".join(b.key for b in self.binding) or "none"
+        unit = " (worst soft goal)" if self.evaluation.soft_objective == self.objective else " s/rad"
         return (f"TuneResult({self.problem!r}, {self.status}: Kp={d.Kp:.6g}, Kd={d.Kd:.6g} s, "
-                f"wc={d.wc:.6g} rad/s, objective={self.objective:.6g} s/rad, binding: {bind}; "
+                f"wc={d.wc:.6g} rad/s, objective={self.objective:.6g}{unit}, binding: {bind}; "
                 f"{self.solver.iterations} iterations, {self.solver.solve_s * 1e3:.1f} ms solve)")
 
     @property
@@ -197,7 +199,7 @@ def result_of(
     ev = dataclasses.replace(ev, kd_source="damping-rule fit" if mode == "rule" else "decision variable")
     return TuneResult(
         problem=problem.name, mode=mode, status=status, message=message, design=ev.design,
-        objective=ev.objective, solver=info, initial_guess=guess.best, guess_feasible=guess.feasible,
+        objective=ev.tuned_objective, solver=info, initial_guess=guess.best, guess_feasible=guess.feasible,
         evaluation=ev, sampled=sampled, max_sampling_error=max_err,
         binding=_binding(raw, ev) if from_solve else (), proven=raw.certificate is not None,
         starts_tried=starts_tried,

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..check import cross_check
 from ..evaluate import Evaluation, evaluate
-from ..goals.context import StartContext
+from ..goals.context import Scenario, StartContext
 from ..goals.requirements import Requirements
 from ..goals.sampling import Samples
 from ..loop.controller import Design
@@ -36,6 +36,19 @@ __all__ = ["Tuner", "tune", "backed_off", "CheckedSolve", "RESTARTS"]
 
 #: further grid points IPOPT restarts from when the first start ends without a verified optimum
 RESTARTS = 4
+
+
+def soft_start(problem: TuningProblem, design: Design, scenarios: tuple[Any, ...]) -> float:
+    """The worst exact normalised value of the soft goals at ``design`` (1 without soft goals)."""
+    spec = problem.spec()
+    worst = 1.0 if not problem.requirements.soft else 0.0
+    for goal in problem.requirements:
+        if goal.soft:
+            values = tuple(goal.exact(Scenario(spec, design, ld, m))
+                           for ld, m in zip(problem.loads, scenarios, strict=True))
+            worst = max(worst, float(goal.normalised_value(goal.worst(values))))
+    # a start on the bound is feasible for the relaxed rows; beyond the variable's range it is clipped
+    return float(np.clip(worst * 1.01, 1e-6, 1e6)) if math.isfinite(worst) else 1e6
 
 
 def backed_off(problem: TuningProblem) -> TuningProblem:
@@ -144,7 +157,7 @@ class Tuner:
         w = problem.objective.weight
         scenarios = tuple(scenario_metrics(spec, d, load, w) for load in problem.loads)
         point = scenario_metrics(spec, d, problem.objective.design_load, w)
-        return nlp.start(StartContext(d, scenarios, point))
+        return nlp.start(StartContext(d, scenarios, point, soft_start(problem, d, scenarios)))
 
     def solve_checked(
         self, nlp: TuningNLP, problem: TuningProblem, starts: list[np.ndarray], *, max_exchanges: int = 4,
@@ -209,7 +222,7 @@ class Tuner:
                     break
             feasible = [e for e in run.evaluations if e.feasible]
             if not _verified(raw, ev) and feasible and not ev.feasible:
-                ev, from_solve = min(feasible, key=lambda e: e.objective), False
+                ev, from_solve = min(feasible, key=lambda e: e.tuned_objective), False
         if check:  # the exact metrics are already computed: only the python-control route is new
             ev = dataclasses.replace(ev, check=cross_check(problem.spec(), ev.design, problem.loads,
                                                            ev.scenarios, problem.requirements.goals))
@@ -278,8 +291,9 @@ def _pick(evals: list[Evaluation]) -> int:
     def key(i: int) -> tuple[float, float]:
         ev = evals[i]
         viol = sum(max(0.0, -r.slack) / max(abs(r.limit), 1e-12) if not math.isnan(r.slack) else 1.0
-                   for r in ev.requirements)
-        return (0.0 if ev.feasible else 1.0 + viol, ev.objective if math.isfinite(ev.objective) else math.inf)
+                   for r in ev.requirements if not r.soft)
+        score = ev.tuned_objective
+        return (0.0 if ev.feasible else 1.0 + viol, score if math.isfinite(score) else math.inf)
     return min(range(len(evals)), key=key)
 
 

@@ -34,7 +34,7 @@ class NLPStructure:
             mode=mode,
             n_scenarios=len(problem.loads),
             d_l=problem.loads[0].d_l,
-            goals=tuple(goal.structure() for goal in problem.requirements),
+            goals=tuple((*goal.structure(), goal.soft) for goal in problem.requirements),
             grid=(g.omega_min, g.omega_max, g.points),
             damping=damping,  # type: ignore[arg-type]
             delay=problem.loop_delay_s,

@@ -1,0 +1,105 @@
+"""The paper problem under each goal: status, binding goals, design and what a verified design costs.
+
+For every ``problems/paper*.toml`` the problem is tuned twice with one :class:`seaopt.Tuner`: the
+first call builds the NLP (its build time is reported), the second re-solves the built NLP with the
+same parameters, so its times are what a user pays per design once the problem is built: IPOPT's
+share, and the whole ``tune`` (gridded guess, IPOPT, exact check, python-control cross-check).
+Writes ``goals.json`` and ``goals.md`` to ``--out``. Not a timed test.
+
+    python benchmarks/goals.py             # every paper*.toml, 3 warm repeats
+    python benchmarks/goals.py --repeats 1
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from _common import HERE, jsonable, machine, md_table
+
+from seaopt import Tuner, load_problem
+
+ROOT = HERE.parent
+
+
+def _goals(problem: Any) -> str:
+    hard = [g.key for g in problem.requirements if not g.soft]
+    soft = [g.key for g in problem.requirements if g.soft]
+    return ", ".join(hard) + (f"; soft: {', '.join(soft)}" if soft else "")
+
+
+def bench(path: Path, repeats: int) -> dict[str, Any]:
+    """One problem: a cold tune (with the build), then ``repeats`` warm ones."""
+    problem = load_problem(path)
+    tuner = Tuner()
+    t0 = time.perf_counter()
+    first = tuner.tune(problem)
+    cold = time.perf_counter() - t0
+    walls, ipopt = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        again = tuner.tune(problem)
+        walls.append(time.perf_counter() - t0)
+        ipopt.append(again.solver.solve_s)
+    d = again.design
+    return {
+        "problem": problem.name, "file": str(path.relative_to(ROOT)), "goals": _goals(problem),
+        "status": again.status, "objective": again.objective,
+        "objective_kind": "worst soft goal" if problem.requirements.soft else "report eq. 14 [s/rad]",
+        "binding": [b.key for b in again.binding], "design": {"Kp": d.Kp, "Kd": d.Kd, "wc": d.wc},
+        "build_s": first.solver.build_s, "cold_s": cold,
+        "ipopt_ms": 1e3 * statistics.median(ipopt), "tune_ms": 1e3 * statistics.median(walls),
+        "same_design": first.design == again.design,
+    }
+
+
+def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
+    table = md_table(
+        ["problem", "goals (hard; soft)", "status", "objective", "binding", "K_p", "K_d [s]", "w_c [rad/s]",
+         "build [s]", "IPOPT [ms]", "verified design [ms]"],
+        [[f"`{r['file']}`", r["goals"], r["status"], f"{r['objective']:.4g}", ", ".join(r["binding"]) or "-",
+          f"{r['design']['Kp']:.4g}", f"{r['design']['Kd']:.4g}", f"{r['design']['wc']:.4g}",
+          f"{r['build_s']:.2f}", f"{r['ipopt_ms']:.1f}", f"{r['tune_ms']:.0f}"] for r in rows])
+    return "\n".join([
+        "## The paper problem under each goal", "",
+        "Each problem tuned once to build its NLP, then re-solved on the built NLP (median of "
+        f"{meta['repeats']}): IPOPT's share, and a whole verified design (gridded guess, IPOPT, exact check, "
+        "python-control cross-check). Objective: report eq. 14 [s/rad], or with soft goals the worst "
+        "normalised soft goal (<= 1: met).", "", table, "",
+        f"Machine: {meta['machine']['cpu']}, {meta['machine']['cores']} cores, load "
+        f"{meta['machine']['load_average'][0]:.2f}.", ""])
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="two problems, one repeat (the smoke test)")
+    parser.add_argument("--repeats", type=int, default=3, help="warm re-solves per problem (default 3)")
+    parser.add_argument("--out", type=Path, default=HERE / "results", help="output directory")
+    parser.add_argument("files", nargs="*", type=Path, help="problem files (default problems/paper*.toml)")
+    args = parser.parse_args(argv)
+    if args.repeats < 1:
+        parser.error("--repeats must be at least 1")
+    files = args.files or sorted((ROOT / "problems").glob("paper*.toml"))
+    if args.quick:
+        files, args.repeats = [ROOT / "problems" / "paper.toml", ROOT / "problems" / "paper_disk.toml"], 1
+    rows = []
+    for path in files:
+        print(f"{path.name} ...", file=sys.stderr, flush=True)
+        rows.append(bench(path.resolve(), args.repeats))
+    meta = {"machine": machine(), "repeats": args.repeats}
+    args.out.mkdir(parents=True, exist_ok=True)
+    data = jsonable({"machine": meta["machine"], "repeats": args.repeats, "problems": rows})
+    (args.out / "goals.json").write_text(json.dumps(data, indent=1) + "\n")
+    text = markdown(rows, meta)
+    (args.out / "goals.md").write_text(text)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,147 @@
+"""Shared pieces of the step goals: constants, the symbolic responses of an NLP and the goal base.
+
+See :mod:`seaopt.goals.step` for the goals and their NLP forms.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ValidationError
+from ..loop.model import Load
+from ..loop.sampled import expected_origin_poles
+from ..loop.step import StepResponse, batch_step, step_response
+from ..loop.step_cx import StepChain, doubling_grid
+from .base import Goal, Sense
+from .context import GuessBatch, RowBuilder, Scenario
+from .control import ControlScenario
+from .step_control import ControlStep
+from .view import Curve, GoalView, load_label
+
+__all__ = ["BAND", "N_MOVABLE", "RELAX", "GUESS_TIMES", "chains", "StepGoal", "last_exit", "first_crossings"]
+
+#: the settling band: 2 % of the final value (reference step), 0.02 N m per N m (disturbance step)
+BAND = 0.02
+#: movable samples of each step goal per load
+N_MOVABLE = 3
+#: every row bound is moved inwards by this: IPOPT relaxes each bound by 1e-8 of the row
+#: (``bound_relax_factor``), more than the back-off of a small level (an overshoot of 0.05 % is
+#: backed off by 5e-10), so the rows are in units of ``y`` (or of the level) and shifted instead
+RELAX = 2e-8
+#: the gridded guess's time grid [s]: 0, then log-spaced (enough to rank designs)
+GUESS_TIMES = np.concatenate([[0.0], np.geomspace(1e-6, 1e3, 900)])
+_INPUT = {"H_ry": "r", "H_dy": "d"}
+
+
+def chains(b: RowBuilder, name: str) -> list[StepChain]:
+    """The symbolic step responses of ``name`` at every load, built once per NLP."""
+    key = f"step:{name}"
+    if key not in b.state:
+        if b.spec.delay > 0.0:
+            raise ValidationError("step goals need `controller.loop_delay_s` = 0 (a delayed loop's step "
+                                  "response is not rational)")
+        grid = doubling_grid(float(b.grid[0]), float(b.grid[-1]))
+        b.state[key] = [StepChain(b.spec, name, b.Kp, b.Kd, b.wc, b.loads[i], b.d_l, grid)
+                        for i in range(b.n_scenarios)]
+    return b.state[key]
+
+
+@dataclass(frozen=True)
+class StepGoal(Goal):
+    """A metric of the unit-step response of one map (subclasses name the map and the metric)."""
+
+    sense: ClassVar[Sense] = "max"
+    #: ``"H_ry"`` (reference step) or ``"H_dy"`` (input-disturbance step)
+    map_name: ClassVar[str] = "H_ry"
+
+    def metric(self, r: StepResponse | ControlStep) -> float:
+        """The metric of a response (both routes have the same methods)."""
+        raise NotImplementedError
+
+    def response(self, spec: Any, design: Any, load: Load) -> StepResponse:
+        """The exact response of this goal's map."""
+        return step_response(spec, self.map_name, design, load)
+
+    def exact(self, s: Scenario) -> float:
+        if s.spec.delay > 0.0:
+            return math.nan
+        return float(self.metric(self.response(s.spec, s.design, s.load)))
+
+    def control(self, c: ControlScenario) -> float:
+        if c.spec.delay > 0.0:
+            return math.nan
+        inp = _INPUT[self.map_name]
+        origin = expected_origin_poles(c.load, c.spec.filt.active)
+        final = c.dc("y", inp)
+        # a final value within the DC estimate's error of 0 is 0 (e.g. PD only, free load): the
+        # exact route's limit is exactly 0 there, and metrics relative to it do not exist
+        final = 0.0 if abs(final) <= DC_ZERO else final
+        cs = c._get(f"step:{self.map_name}", lambda: ControlStep(c.closed_loop(), "y", inp, final, origin))
+        return float(self.metric(cs))
+
+    def batch(self, b: GuessBatch, load: Any) -> tuple[np.ndarray, np.ndarray]:
+        """``(y, y_f)`` of every design of the batch on :data:`GUESS_TIMES` (cached per map and load)."""
+        key = ("step", self.map_name, load)
+        if key not in b._cache:
+            b._cache[key] = batch_step(b.spec, self.map_name, b.Kp, b.Kd, b.wc, load, GUESS_TIMES)
+        return b._cache[key]
+
+    def envelope(self, t: np.ndarray) -> np.ndarray | None:
+        """The bound of :meth:`view`'s curves at times ``t`` [s] (``None``: no envelope)."""
+        return None
+
+    def view_curve(self, r: StepResponse) -> np.ndarray:
+        """What :meth:`view` draws: ``y / y_f`` for the reference step, ``|y|`` for the disturbance."""
+        return r.y / r.final if self.map_name == "H_ry" else np.abs(r.y)
+
+    def view(self, spec: Any, design: Any, loads: tuple[Any, ...]) -> tuple[GoalView, ...]:
+        if spec.delay > 0.0:
+            return ()
+        responses = [(ld, self.response(spec, design, ld)) for ld in loads]
+        curves = tuple(Curve(load_label(ld), r.t, self.view_curve(r)) for ld, r in responses
+                       if r.stable and r.t.size > 1 and (self.map_name == "H_dy" or r.final > 0.0))
+        if not curves:
+            return ()
+        end = max(float(c.x[-1]) for c in curves)
+        t = np.linspace(0.0, end, 2001)
+        bound = self.envelope(t)
+        limit = None if bound is None else Curve("bound", t, bound)
+        what = "y / y_f" if self.map_name == "H_ry" else "|y| [N m per N m]"
+        step = "reference" if self.map_name == "H_ry" else "input-disturbance"
+        title = f"{self.label} (limit {self.level:g} {self.unit}), unit {step} step"
+        return (GoalView(f"goal_{self.key}", title, "time [s]", what, curves, limit, self.sense,
+                         kind="time"),)
+
+    def _movable(self, b: RowBuilder, default: np.ndarray) -> ca.SX:
+        return b.sample(f"{self.key}:t", np.tile(default, (b.n_scenarios, 1)))
+
+
+#: |DC value| below which python-control's Richardson estimate stands for an exact 0
+DC_ZERO = 1e-9
+
+
+def last_exit(outside: np.ndarray) -> np.ndarray:
+    """The sample after the last one outside the band, per row (0 if never; inf if still outside)."""
+    n = outside.shape[1]
+    last = n - 1 - np.argmax(outside[:, ::-1], axis=1)
+    out = GUESS_TIMES[np.minimum(last + 1, n - 1)]
+    out = np.where(outside.any(axis=1), out, 0.0)
+    return np.where(outside[:, -1], math.inf, out)
+
+
+def first_crossings(y: np.ndarray, level: np.ndarray) -> np.ndarray:
+    """First time on :data:`GUESS_TIMES` where each row of ``y`` reaches its ``level`` (nan if never)."""
+    above = y >= level[:, None]
+    k = np.argmax(above, axis=1)
+    ok = above.any(axis=1) & (k > 0)
+    k = np.maximum(k, 1)
+    rows = np.arange(y.shape[0])
+    y0, y1 = y[rows, k - 1], y[rows, k]
+    with np.errstate(all="ignore"):
+        t = GUESS_TIMES[k - 1] + (GUESS_TIMES[k] - GUESS_TIMES[k - 1]) * (level - y0) / (y1 - y0)
+    return np.where(ok, t, math.nan)

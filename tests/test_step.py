@@ -1,0 +1,215 @@
+"""Exact step responses (seaopt.loop.step), their CasADi form (step_cx) and python-control route.
+
+Closed forms: first order ``1 / (tau s + 1)`` (rise ``tau ln 9``, 2 % settling ``tau ln 50``, IAE
+``tau``), second order ``w^2 / (s^2 + 2 zeta w s + w^2)`` (overshoot ``q = e^{-pi zeta / sqrt(1 - zeta^2)}``
+at ``pi / w_d``; IAE ``(2 zeta + 2 e^{-sigma t_0} / (1 - q)) / w`` with ``t_0`` the first zero of
+``y - 1``; settling and rise as roots of the closed-form ``y(t)`` on the lobe that holds them) and the
+band-pass ``w^2 s / (...)`` (peak ``w e^{-sigma t*}``). The exact method is rounding-limited (~1e-12);
+the tolerances leave a factor of ~100 for lightly damped cases.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import casadi as ca
+import control as ct
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy.optimize import brentq
+
+from seaopt.errors import ValidationError
+from seaopt.goals.step import IAE, Overshoot
+from seaopt.goals.step_control import ControlStep
+from seaopt.loop.controller import Design
+from seaopt.loop.model import Load
+from seaopt.loop.responses import frequency_response
+from seaopt.loop.step import TAIL, StepResponse, batch_step, step_polynomials, step_response
+from seaopt.loop.step_cx import StepChain, doubling_grid
+from seaopt.problem import load_problem
+from seaopt.references import PREVIOUS_DESIGN
+from seaopt.tuning.nlp import TuningNLP
+from seaopt.tuning.solve import Tuner
+
+RTOL = 1e-10  # exact method: rounding ~1e-12
+ZETAS = [0.05, 0.2, 0.5, 0.8]
+OMEGAS = [1.0, 1e3]
+
+
+def _second(zeta: float, w: float) -> dict[str, float]:
+    """Closed forms (roots of the closed-form response where no formula exists) of the unit step."""
+    sigma, wd = zeta * w, w * math.sqrt(1.0 - zeta * zeta)
+    phi = math.atan2(sigma, wd)
+    q = math.exp(-sigma * math.pi / wd)
+
+    def e(t: float) -> float:  # y - 1
+        return -(w / wd) * math.exp(-sigma * t) * math.cos(wd * t - phi)
+
+    t0 = (0.5 * math.pi + phi) / wd  # first zero of y - 1
+    lobes = math.floor(math.log(50.0) / (-math.log(q)))  # last extremum k pi / w_d with |e| >= 0.02
+    settle = brentq(lambda t: abs(e(t)) - 0.02, lobes * math.pi / wd, t0 + lobes * math.pi / wd, xtol=1e-15)
+    rise = [brentq(lambda t, lv=lv: 1.0 + e(t) - lv, 0.0, math.pi / wd, xtol=1e-15) for lv in (0.1, 0.9)]
+    iae = (2 * zeta + 2 * math.exp(-sigma * t0) / (1 - q)) / w
+    return {"overshoot": q, "peak_time": math.pi / wd, "iae": iae, "settle": settle,
+            "rise": rise[1] - rise[0]}
+
+
+@pytest.mark.parametrize("w", OMEGAS)
+@pytest.mark.parametrize("zeta", ZETAS)
+def test_second_order_closed_forms(zeta, w):
+    r = StepResponse([w * w], [1.0, 2 * zeta * w, w * w])
+    ref = _second(zeta, w)
+    peak, at = r.peak()
+    assert_allclose(peak - 1.0, ref["overshoot"], rtol=RTOL)
+    assert_allclose(at, ref["peak_time"], rtol=1e-7)  # a maximum: its time is found to sqrt(eps)
+    assert_allclose(r.iae(), ref["iae"], rtol=RTOL)
+    assert_allclose(r.last_outside(1.0, 0.02), ref["settle"], rtol=RTOL)
+    assert_allclose(r.first_crossing(0.9) - r.first_crossing(0.1), ref["rise"], rtol=RTOL)
+    assert r.final == 1.0
+
+
+@pytest.mark.parametrize("tau", [1e-3, 1.0, 30.0])
+def test_first_order_closed_forms(tau):
+    r = StepResponse([1.0], [tau, 1.0])
+    assert_allclose(r.first_crossing(0.9) - r.first_crossing(0.1), tau * math.log(9.0), rtol=RTOL)
+    assert_allclose(r.last_outside(1.0, 0.02), tau * math.log(50.0), rtol=RTOL)
+    assert_allclose(r.iae(), tau, rtol=RTOL)
+    assert r.peak()[0] <= 1.0
+
+
+@pytest.mark.parametrize("zeta", [1.5, 4.0])
+def test_overdamped_second_order(zeta):
+    w = 20.0
+    r = StepResponse([w * w], [1.0, 2 * zeta * w, w * w])
+    assert r.peak()[0] <= 1.0 + 1e-15
+    assert_allclose(r.iae(), 2 * zeta / w, rtol=RTOL)  # no sign change: IAE = -H'(0)
+
+
+@pytest.mark.parametrize("zeta", [0.1, 0.6])
+def test_band_pass_peak_and_recovery(zeta):
+    w = 300.0
+    sigma, wd = zeta * w, w * math.sqrt(1.0 - zeta * zeta)
+    r = StepResponse([w * w, 0.0], [1.0, 2 * zeta * w, w * w])
+
+    def y(t: float) -> float:
+        return (w * w / wd) * math.exp(-sigma * t) * math.sin(wd * t)
+
+    t_star = math.atan2(wd, sigma) / wd
+    assert r.final == 0.0
+    assert_allclose(r.peak_abs()[0], w * math.exp(-sigma * t_star), rtol=RTOL)
+    band = 0.02 * w
+    # extrema at t* + k pi / w_d, where |y| = w e^{-sigma t}: the last one at or above the band
+    lobes = math.floor((math.log(50.0) / sigma - t_star) * wd / math.pi)
+    a, b = t_star + lobes * math.pi / wd, (lobes + 1) * math.pi / wd
+    settle = brentq(lambda t: abs(y(t)) - band, a, b, xtol=1e-15)
+    assert_allclose(r.last_outside(0.0, band), settle, rtol=RTOL)
+
+
+def test_horizon_bounds_the_tail():
+    r = StepResponse([1e4], [1.0, 20.0, 1e4])
+    bound = float(np.sum(np.abs(r.r) * np.exp(r.poles.real * r.horizon)))
+    assert bound <= TAIL and abs(r.at(r.horizon)[0] - 1.0) <= TAIL
+
+
+def test_unstable_loop_has_no_metric():
+    r = StepResponse([1.0], [1.0, -1.0, 1.0])
+    assert not r.stable and math.isnan(r.peak()[0]) and math.isnan(r.iae())
+    assert math.isnan(Overshoot(5.0).metric(r))
+
+
+LOADS = [Load(I_l=0.04), Load(I_l=10.0), Load(I_l=0.5, d_l=3.0)]
+
+
+@pytest.mark.parametrize("name", ["H_ry", "H_dy"])
+@pytest.mark.parametrize("load", LOADS, ids=lambda ld: f"I_l={ld.I_l:g},d_l={ld.d_l:g}")
+def test_step_polynomials_are_the_map(spec, name, load):  # spec: every loop of conftest.SPECS
+    d = PREVIOUS_DESIGN
+    num, den = step_polynomials(spec, name, d.Kp, d.Kd, d.wc, load.I_l, load.d_l)
+    w = np.geomspace(0.1, 1e5, 60)
+    h = np.polyval(num, 1j * w) / np.polyval(den, 1j * w)
+    assert_allclose(h, frequency_response(spec, name, d, w, load), rtol=1e-10)
+
+
+PAPER = load_problem("problems/paper.toml")
+DESIGNS = [PREVIOUS_DESIGN, Design(Kp=10.0, Kd=0.036, wc=600.0), Design(Kp=0.5, Kd=0.01, wc=3.0)]
+
+
+@pytest.mark.parametrize("load", LOADS[::2], ids=lambda ld: f"d_l={ld.d_l:g}")
+@pytest.mark.parametrize("name", ["H_ry", "H_dy"])
+def test_symbolic_chain_is_the_exact_response(name, load):
+    """The CasADi discretisation on the doubling grid and at parametric times, to 1e-10 of the step."""
+    spec = PAPER.spec()
+    Kp, Kd, wc, I_l, t = (ca.SX.sym(s) for s in ("Kp", "Kd", "wc", "I_l", "t"))
+    grid = doubling_grid(1.0, 1e5)
+    chain = StepChain(spec, name, Kp, Kd, wc, I_l, load.d_l, grid)
+    f = ca.Function("f", [Kp, Kd, wc, I_l, t], [chain.y, chain.q, *chain.at(t), chain.final, chain.q_inf])
+    for d in DESIGNS:
+        r = step_response(spec, name, d, load)
+        for at in (3.3e-3, 0.71):
+            values = f(d.Kp, d.Kd, d.wc, load.I_l, at)
+            y, q, y_at, q_at, final, q_inf = (np.asarray(v).ravel() for v in values)
+            exact = np.array([r.at(float(tk)) for tk in grid.times])
+            assert_allclose(y, exact[:, 0], rtol=0.0, atol=1e-10)
+            assert_allclose(q, exact[:, 2], rtol=0.0, atol=1e-10)
+            assert_allclose([y_at[0], q_at[0]], [r.at(at)[0], r.at(at)[2]], rtol=0.0, atol=1e-10)
+            assert_allclose([final[0], q_inf[0]], [r.final, r.q_inf], rtol=1e-12, atol=1e-15)
+
+
+def test_parametric_time_is_differentiable():
+    """``at(t)`` through ``floor(t / h0)``: its derivative in ``t`` is the impulse response (rise time)."""
+    spec, load, d = PAPER.spec(), Load(I_l=0.04), DESIGNS[1]
+    t = ca.SX.sym("t")
+    chain = StepChain(spec, "H_ry", d.Kp, d.Kd, d.wc, load.I_l, load.d_l, doubling_grid(1.0, 1e5))
+    y = chain.at(t)[0]
+    f = ca.Function("f", [t], [y, ca.jacobian(y, t)])
+    r = step_response(spec, "H_ry", d, load)
+    for at in (1e-4, 2.7e-3, 0.05):
+        h0 = chain.grid.h0
+        for tt in (at, h0 * round(at / h0)):  # inside a step and on a multiple of h0
+            value, slope = (float(v) for v in f(tt))
+            assert_allclose([value, slope], r.at(tt)[:2], rtol=1e-9, atol=1e-10)
+
+
+def test_batch_step_is_the_exact_response():
+    spec, load = PAPER.spec(), Load(I_l=0.04)
+    t = np.array([1e-3, 5e-3, 2e-2, 0.3])
+    y, final = batch_step(spec, "H_ry", np.array([d.Kp for d in DESIGNS]), np.array([d.Kd for d in DESIGNS]),
+                          np.array([d.wc for d in DESIGNS]), load, t)
+    for row, f, d in zip(y, final, DESIGNS, strict=True):
+        r = step_response(spec, "H_ry", d, load)
+        assert_allclose(row, [r.at(float(tk))[0] for tk in t], atol=1e-8)
+        assert_allclose(f, r.final, rtol=1e-12)
+
+
+@pytest.mark.parametrize("zeta", [0.1, 0.5])
+def test_python_control_route_meets_its_tolerance(zeta):
+    w = 800.0
+    sys = ct.ss(ct.tf([w * w], [1.0, 2 * zeta * w, w * w]))
+    sys = ct.ss(sys.A, sys.B, sys.C, sys.D, inputs="r", outputs="y")
+    c, ref = ControlStep(sys, "y", "r", 1.0), _second(zeta, w)
+    assert_allclose(c.peak()[0] - 1.0, ref["overshoot"], rtol=1e-6, atol=1e-7)
+    assert_allclose(c.last_outside(1.0, 0.02), ref["settle"], rtol=1e-6)
+    assert_allclose(c.iae(), ref["iae"], rtol=1e-6)
+    assert_allclose(c.first_crossing(0.9) - c.first_crossing(0.1), ref["rise"], rtol=1e-6)
+
+
+def test_iae_needs_viscous_loads_and_step_goals_no_delay():
+    with pytest.raises(ValidationError, match="loads.d_l"):
+        IAE(0.01).validate((Load(I_l=0.04),))
+    IAE(0.01).validate((Load(I_l=0.04, d_l=0.5),))
+    from seaopt.goals.context import Scenario
+    from seaopt.loop.metrics import scenario_metrics
+    from seaopt.loop.responses import LoopSpec
+
+    spec = PAPER.spec()
+    delayed = LoopSpec(spec.actuator, spec.nominal, spec.filt, 1e-4)
+    load = Load(I_l=0.04)
+    s = Scenario(delayed, PREVIOUS_DESIGN, load, scenario_metrics(delayed, PREVIOUS_DESIGN, load))
+    assert math.isnan(Overshoot(5.0).exact(s))
+
+    problem = dataclasses.replace(PAPER, loop_delay_s=1e-4,
+                                  requirements=PAPER.requirements.replace(overshoot_max_pct=5.0))
+    with pytest.raises(ValidationError, match="loop_delay_s"):
+        TuningNLP(problem, "rule", Tuner().fit(problem))
