@@ -57,6 +57,9 @@ def test_soft_problem_minimises_the_worst_normalised_soft_goal(soft_result):
     assert {c.name for c in soft} == {"sensitivity_peak_max_db", "disk_margin_min"}
     assert_allclose(r.objective, max(c.normalised for c in soft), rtol=1e-12)
     assert any(b.key in {c.name for c in soft} for b in r.binding)
+    data = r.to_dict()
+    assert data["objective_is"] == "the worst normalised soft goal"
+    assert {q["name"]: q["soft"] for q in data["requirements"]}["disk_margin_min"] is True
 
 
 def test_no_design_nearby_that_meets_the_hard_goals_has_a_better_worst_soft_goal(soft_result):

@@ -145,6 +145,8 @@ class TuneResult:
             "mode": self.mode,
             "design": self.design.as_dict(),
             "objective": self.objective,
+            "objective_is": ("the worst normalised soft goal" if any(r.soft for r in ev.requirements)
+                             else "report eq. 14 [s/rad]"),
             "solver": dataclasses.asdict(self.solver),
             "initial_guess": {**dataclasses.asdict(self.initial_guess), "any_feasible": self.guess_feasible},
             "check": {
