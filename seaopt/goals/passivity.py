@@ -25,7 +25,7 @@ from typing import Any, ClassVar
 import casadi as ca
 import numpy as np
 
-from ..loop.passivity import passivity
+from ..loop.passivity import passivity, port_cosine
 from .base import BACKOFF, Goal, Scale, Sense, check_level
 from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
 from .control import DENSE, ControlScenario, refined_max
@@ -33,12 +33,7 @@ from .sampling import N_REFINE, moved
 from .sensitivity import in_band
 from .view import Curve, GoalView, load_label
 
-__all__ = ["Passive", "port_cosine"]
-
-
-def port_cosine(h: np.ndarray) -> np.ndarray:
-    """``cos(arg Z_p)`` from values of ``H_qly(jw)``: ``Z_p = -H_qly / (jw)`` has ``Re = -Im H / w``."""
-    return -h.imag / np.abs(h)
+__all__ = ["Passive"]
 
 
 @dataclass(frozen=True)

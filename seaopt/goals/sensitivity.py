@@ -28,7 +28,6 @@ from typing import Any, ClassVar
 import casadi as ca
 import control as ct
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from ..errors import ValidationError
 from ..loop.metrics import MetricGrid, peak
@@ -36,7 +35,7 @@ from ..loop.responses import dc_value, response_function
 from ..loop.sampled import db
 from .base import Goal, Sense, check_level
 from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
-from .control import DENSE, EPS_DC, ControlScenario, peak_of
+from .control import DENSE, EPS_DC, ControlScenario, peak_of, refined_max
 from .sampling import N_REFINE, moved
 from .view import Curve, Disk, GoalView, load_label
 
@@ -326,15 +325,11 @@ class DiskMargin(ShiftedPeakGoal):
         from ..loop.systems import loop_gain_system
 
         loop = loop_gain_system(c.spec, c.design, c.load)
-        coarse = DENSE[::10]  # control.disk_margins evaluates point by point: refine around its minimum
-        alpha = np.asarray(ct.disk_margins(loop, coarse, skew=self.skew, returnall=True)[0], dtype=float)
-        i = int(np.argmin(alpha))
-        lo, hi = coarse[max(i - 1, 0)], coarse[min(i + 1, coarse.size - 1)]
 
-        def at(x: float) -> float:
-            return float(ct.disk_margins(loop, np.array([math.exp(x)]), skew=self.skew, returnall=True)[0][0])
+        def alpha(w: np.ndarray) -> np.ndarray:
+            return np.asarray(ct.disk_margins(loop, np.atleast_1d(w), skew=self.skew, returnall=True)[0],
+                              dtype=float)
 
-        res = minimize_scalar(at, bounds=(math.log(lo), math.log(hi)), method="bounded",
-                              options={"xatol": 1e-12})
-        ends = ct.disk_margins(loop, np.array([EPS_DC, 1e7]), skew=self.skew, returnall=True)[0]
-        return float(min(float(alpha[i]), float(res.fun), *np.asarray(ends, dtype=float)))
+        # control.disk_margins evaluates point by point: a coarse grid, refined around its minimum
+        worst = -refined_max(lambda w: -alpha(w), DENSE[::10])
+        return float(min(worst, *alpha(np.array([EPS_DC, 1e7]))))

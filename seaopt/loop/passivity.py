@@ -28,7 +28,7 @@ from .model import Load
 from .poly import Rational
 from .responses import LoopSpec, evaluate_factors, factor_polynomials, h_qly, response_function
 
-__all__ = ["Passivity", "port_impedance", "real_part_roots", "passivity"]
+__all__ = ["Passivity", "port_cosine", "port_impedance", "real_part_roots", "passivity"]
 
 
 @dataclass(frozen=True)
@@ -56,6 +56,11 @@ class Passivity:
     def passive(self) -> bool:
         """``Re Z_p(jw) >= 0`` everywhere in the band."""
         return self.index >= 0.0
+
+
+def port_cosine(h: np.ndarray) -> np.ndarray:
+    """``cos(arg Z_p)`` from values of ``H_qly(jw)``: ``Z_p = -H_qly / (jw)`` has ``Re = -Im H / w``."""
+    return -h.imag / np.abs(h)
 
 
 def port_impedance(spec: LoopSpec, design: Design, load: Load | None) -> tuple[np.ndarray, np.ndarray]:
@@ -95,8 +100,8 @@ def passivity(spec: LoopSpec, design: Design, load: Load | None = None,
     h = response_function(spec, "H_qly", design, load)
 
     def cos_arg(w: float) -> float:
-        z = -complex(h(np.array([w]))[0]) / (1j * w)
-        return z.real / abs(z) if z != 0.0 else 0.0
+        value = h(np.array([w]))
+        return float(port_cosine(value)[0]) if value[0] != 0.0 else 0.0
 
     lo, hi = band
     num, den = port_impedance(spec, design, load)
@@ -107,8 +112,7 @@ def passivity(spec: LoopSpec, design: Design, load: Load | None = None,
     edges = [w for w in (lo, hi) if 0.0 < w < math.inf]
     points = np.unique(np.concatenate([grid[(grid > lo) & (grid < hi)], edges,
                                        candidates[(candidates > lo) & (candidates < hi)]]))
-    z = -h(points) / (1j * points)
-    values = z.real / np.abs(z)
+    values = port_cosine(h(points))
     i = int(np.argmin(values))
     index, worst = float(values[i]), float(points[i])
     if 0 < i < points.size - 1:
