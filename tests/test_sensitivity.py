@@ -72,3 +72,16 @@ def test_options_round_trip():
     assert req.get("disk_margin_min").skew == 0.25  # type: ignore[attr-defined]
     assert req.get("noise_effort_peak_max_db").band == (2.0, 5e3)
     assert req.replace(phase_margin_deg=50.0).get("disk_margin_min") == req.get("disk_margin_min")
+
+
+def test_a_disk_margin_at_its_ceiling_is_not_proven_infeasible():
+    """alpha = 2 (skew 0) is reachable; the certificate sees the backed-off level and must not refuse it."""
+    import dataclasses
+
+    from seaopt import tune
+
+    base = load_problem("problems/paper_disk.toml")
+    at = tune(dataclasses.replace(base, requirements=base.requirements.replace(disk_margin_min=2.0)))
+    above = tune(dataclasses.replace(base, requirements=base.requirements.replace(disk_margin_min=2.01)))
+    assert at.status == "optimal" and not at.proven, at.message
+    assert above.status == "infeasible" and above.proven and "= 2.01 exceeds 2" in above.message
