@@ -9,6 +9,10 @@ NLP form of the minimum bandwidth: at the design load, the bound ``omega_b >= le
 the objective's own first-crossing variable; at every other load ``|H_ry(j w)|^2 >=
 |H_ry(0)|^2 / 2`` on a band of ``(0, level]`` (movable ratios of the level, so the exchange
 step can put samples on a dip it found between them).
+
+Figures: ``|H_ry(jw) / H_ry(0)|`` [dB] against the half-power line up to the required bandwidth,
+with each load's exact bandwidth marked; ``|H_ry(jw)|`` at low frequency against the DC-gain
+level, with the exact limit ``|H_ry(0)|`` marked at the left edge.
 """
 
 from __future__ import annotations
@@ -21,15 +25,24 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from ..loop.controller import Design
-from ..loop.metrics import MetricGrid, crossings
+from ..loop.metrics import MetricGrid, bandwidth, crossings
 from ..loop.model import Load
 from ..loop.responses import LoopSpec, dc_value, response_function
+from ..loop.sampled import db
 from .base import Goal, Sense
 from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
 from .control import ControlScenario
 from .sampling import BAND_MARGIN, moved
+from .view import Curve, GoalView, Points, load_label
 
 __all__ = ["Bandwidth", "DCGain", "dip_bottom"]
+
+#: frequencies of the bandwidth figure [rad/s]
+VIEW_OMEGA = np.geomspace(1e-1, 1e6, 1400)
+#: frequencies of the DC-gain figure [rad/s]: the low end, where |H_ry| settles on its DC limit
+DC_OMEGA = np.geomspace(1e-3, 1e4, 800)
+#: the half-power level relative to DC [dB] (-3.01 dB)
+HALF_POWER_DB = float(db(1.0 / math.sqrt(2.0)))
 
 
 def dip_bottom(spec: LoopSpec, design: Design, load: Load, below: float) -> float | None:
@@ -109,6 +122,42 @@ class Bandwidth(Goal):
                     ratios[i] = moved(ratios[i], dip / self.level, 1.0)
         x.move(f"{self.key}:band", ratios)
 
+    def view(self, spec: Any, design: Any, loads: tuple[Any, ...]) -> tuple[GoalView, ...]:
+        maps = _relative_maps(spec, design, loads)
+        if not maps:
+            return ()
+        found = [bandwidth(h, dc, MetricGrid().omega()) for _, dc, h in maps]  # the exact metric
+        # a decade above the bandwidths and the level: the roll-off beyond is no business of the goal
+        top = 10.0 * max([self.level, *(w for w in found if math.isfinite(w))])
+        omega = VIEW_OMEGA[VIEW_OMEGA <= max(top, 10.0 * VIEW_OMEGA[0])]
+        curves = tuple(Curve(load_label(ld), omega, np.asarray(db(np.abs(h(omega) / dc))))
+                       for ld, dc, h in maps)
+        points = tuple(self._crossing(w_b) for w_b in found)
+        w = np.r_[omega[omega < self.level], self.level] if self.level > 0.0 else omega[:0]
+        limit = Curve(f"-3 dB up to {self.level:g} rad/s", w, np.full(w.size, HALF_POWER_DB))
+        title = f"{self.label} >= {self.level:g} rad/s: |H_ry| above -3 dB of DC up to it"
+        return (GoalView(f"goal_{self.key}", title, "frequency [rad/s]", "|H_ry(jw) / H_ry(0)| [dB]",
+                         curves, limit if w.size else None, "min", points=points),)
+
+    def _crossing(self, w_b: float) -> Points:
+        """The exact bandwidth ``w_b`` [rad/s] as a point on the half-power line (none if nan)."""
+        at = np.array([w_b] if math.isfinite(w_b) else [])
+        return Points("bandwidth (first -3 dB crossing)", at, np.full(at.size, HALF_POWER_DB),
+                      at < self.level)
+
+
+def _relative_maps(spec: LoopSpec, design: Design, loads: tuple[Load, ...]) -> list[tuple[Load, float, Any]]:
+    """``(load, H_ry(0), H_ry)`` of every load with a finite, nonzero DC value.
+
+    Without one the bandwidth relative to DC does not exist (nan, violated): nothing to draw.
+    """
+    out = []
+    for ld in loads:
+        dc = dc_value(spec, "H_ry", design, ld)
+        if math.isfinite(dc) and dc != 0.0:
+            out.append((ld, dc, response_function(spec, "H_ry", design, ld)))
+    return out
+
 
 @dataclass(frozen=True)
 class DCGain(Goal):
@@ -135,3 +184,17 @@ class DCGain(Goal):
         level = b.level(self)
         for i in range(b.n_scenarios):
             b.add(f"{self.key}[{i}]", b.dc("H_ry", b.loads[i]) ** 2 - level ** 2, 0.0, math.inf)
+
+    def view(self, spec: Any, design: Any, loads: tuple[Any, ...]) -> tuple[GoalView, ...]:
+        curves, points = [], []
+        for ld in loads:
+            curves.append(Curve(load_label(ld), DC_OMEGA,
+                                np.abs(response_function(spec, "H_ry", design, ld)(DC_OMEGA))))
+            dc = abs(dc_value(spec, "H_ry", design, ld))  # the exact limit: the goal's value
+            # a log axis has no w = 0: the limit is marked at the axis' left edge
+            points.append(Points("|H_ry(0)|, the DC limit", DC_OMEGA[:1], np.array([dc]),
+                                 np.array([not dc >= self.level])))
+        title = f"{self.label} >= {self.level:g}: the DC limit (left edge) above the level"
+        return (GoalView(f"goal_{self.key}", title, "frequency [rad/s]", "|H_ry(jw)| [N m/N m]",
+                         tuple(curves), Curve("level", DC_OMEGA, np.full(DC_OMEGA.size, self.level)), "min",
+                         points=tuple(points), verdict="points"),)

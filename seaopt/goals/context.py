@@ -10,7 +10,7 @@ NLP under construction, with named variables, parameters and rows) and
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -55,21 +55,39 @@ class GuessBatch:
         self.spec, self.Kp, self.Kd, self.wc, self.omega = spec, Kp, Kd, wc, omega
         self.designs = [Design(Kp=float(a), Kd=float(c), wc=float(w)) for a, c, w in zip(Kp, Kd, wc,
         strict=True)]
-        self._cache: dict[Any, Any] = {}
+        self._cache: dict[Hashable, Any] = {}
+
+    def cached(self, key: Hashable, make: Callable[[], Any]) -> Any:
+        """``make()``, computed once per batch and then recalled by ``key``.
+
+        Goals use it for what they evaluate on the whole batch (e.g. the step responses of every
+        design), so that several goals share it.
+
+        Parameters
+        ----------
+        key : hashable
+            Names the value; a tuple starting with what it is, e.g. ``("step", "H_ry", load)``.
+        make : callable
+            Builds the value on first use.
+
+        Returns
+        -------
+        object
+            The stored value.
+        """
+        if key not in self._cache:
+            self._cache[key] = make()
+        return self._cache[key]
 
     def response(self, name: str, load: Load | None) -> np.ndarray:
         """``H(j omega)`` of every design, shape ``(designs, omega)``; ``load=None``: the nominal loop."""
-        key = ("resp", name, load)
-        if key not in self._cache:
-            self._cache[key] = batch_response(self.spec, name, self.Kp, self.Kd, self.wc, self.omega, load)
-        return self._cache[key]
+        return self.cached(("resp", name, load), lambda: batch_response(self.spec, name, self.Kp, self.Kd,
+                                                                        self.wc, self.omega, load))
 
     def dc(self, name: str, load: Load | None) -> np.ndarray:
         """Exact DC values of every design."""
-        key = ("dc", name, load)
-        if key not in self._cache:
-            self._cache[key] = np.array([dc_value(self.spec, name, d, load) for d in self.designs])
-        return self._cache[key]
+        return self.cached(("dc", name, load),
+                           lambda: np.array([dc_value(self.spec, name, d, load) for d in self.designs]))
 
     def first_crossing(self, name: str, load: Load | None, level: np.ndarray) -> np.ndarray:
         """First frequency where ``|H|`` crosses ``level`` (one per design), interpolated."""
@@ -77,10 +95,7 @@ class GuessBatch:
 
     def margins(self, load: Load) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Sampled PM [deg], DM [s] and the gain margin closest to 0 dB [dB] over every crossing."""
-        key = ("margins", load)
-        if key not in self._cache:
-            self._cache[key] = _sampled_margins(self.response("L", load), self.omega)
-        return self._cache[key]
+        return self.cached(("margins", load), lambda: _sampled_margins(self.response("L", load), self.omega))
 
 
 def _sampled_margins(L: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -96,7 +96,27 @@ class ControlScenario:
         self.spec, self.design, self.load, self.shared = spec, design, load, shared
         self._cache: dict[str, Any] = {}
 
-    def _get(self, key: str, make: Callable[[], Any], shared: bool = False) -> Any:
+    def cached(self, key: str, make: Callable[[], Any], shared: bool = False) -> Any:
+        """``make()``, computed once per scenario and then recalled by ``key``.
+
+        Goals use it for what they build from python-control (e.g. a step response) so that
+        several goals of one scenario share it.
+
+        Parameters
+        ----------
+        key : str
+            Names the value; one key, one value (prefix it with what it is, e.g. ``"step:H_ry"``).
+        make : callable
+            Builds the value on first use.
+        shared : bool
+            Store it with the values shared by every scenario of the design (for values that
+            do not depend on the load), not with this scenario's own.
+
+        Returns
+        -------
+        object
+            The stored value.
+        """
         store = self.shared if shared else self._cache
         if key not in store:
             store[key] = make()
@@ -104,11 +124,11 @@ class ControlScenario:
 
     def closed_loop(self) -> ct.StateSpace:
         """The loaded closed loop, inputs ``(r, d, n, n_dot)``, outputs ``(y, u)``."""
-        return self._get("closed_loop", lambda: closed_loop(self.spec, self.design, self.load))
+        return self.cached("closed_loop", lambda: closed_loop(self.spec, self.design, self.load))
 
     def margins(self) -> tuple[float, float, float]:
         """Min PM [deg], min DM [s] and the gain margin [dB] closest to 0 dB of ``L``."""
-        return self._get("margins", self._margins)
+        return self.cached("margins", self._margins)
 
     def _margins(self) -> tuple[float, float, float]:
         L = loop_gain_system(self.spec, self.design, self.load)
@@ -130,19 +150,19 @@ class ControlScenario:
         def make() -> float:
             re = channel_response(self.closed_loop(), out, inp, np.array([EPS_DC, 2.0 * EPS_DC])).real
             return float((4.0 * re[0] - re[1]) / 3.0)  # Richardson: the O(eps^2) term cancels
-        return self._get(f"dc:{out}/{inp}", make)
+        return self.cached(f"dc:{out}/{inp}", make)
 
     def hinf(self, out: str, inp: str, nominal: bool = False) -> float:
         """``||H_{inp -> out}||_inf`` of the loaded (or, ``nominal``, the nominal) closed loop."""
         if nominal:
-            return self._get(f"hinf:nominal:{out}/{inp}",
+            return self.cached(f"hinf:nominal:{out}/{inp}",
                              lambda: hinf_norm(closed_loop(self.spec, self.design, None), out, inp),
                              shared=True)
-        return self._get(f"hinf:{out}/{inp}", lambda: hinf_norm(self.closed_loop(), out, inp))
+        return self.cached(f"hinf:{out}/{inp}", lambda: hinf_norm(self.closed_loop(), out, inp))
 
     def bandwidth(self) -> float:
         """First frequency where ``|H_ry|`` falls to ``|H_ry(0)| / sqrt(2)`` [rad/s]."""
-        return self._get("bandwidth", self._bandwidth)
+        return self.cached("bandwidth", self._bandwidth)
 
     def _bandwidth(self) -> float:
         dc = self.dc()

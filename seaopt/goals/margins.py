@@ -13,27 +13,81 @@ sample of ``L`` outside the thin ellipse whose major axis is that segment (exact
 real axis, so exact at a sample on a phase crossover), on the problem's grid and on
 movable samples that the exchange step puts on the phase crossovers the exact check
 finds violated.
+
+Figures (:meth:`~seaopt.goals.base.Goal.view`): the Nyquist curve of ``L`` with the forbidden
+sector of the phase margin (the unit disk within ``PM`` of -1) or the forbidden segment of the
+gain margin, and the lag at each gain crossover against the lag ``w DM`` a delay adds. The
+marked crossovers are those of the exact metric (:func:`seaopt.loop.metrics.margins`), each
+flagged by the goal's own comparison.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import casadi as ca
 import numpy as np
 
+from ..loop.metrics import Crossover, MetricGrid, margins
+from ..loop.responses import response_function
 from .base import Goal, Sense
 from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
 from .control import ControlScenario
 from .sampling import N_REFINE, moved
+from .view import Curve, GoalView, Points, Region, load_label
 
-__all__ = ["PhaseMargin", "DelayMargin", "GainMargin", "ELLIPSE_ASPECT"]
+__all__ = ["PhaseMargin", "DelayMargin", "GainMargin", "ELLIPSE_ASPECT", "loop_crossings", "lag_deg"]
 
 #: minor / major semi-axis of the gain-margin ellipse: thin, so it excludes little beyond the
 #: segment, yet wide enough that a grid sample near a phase crossover falls inside it
 ELLIPSE_ASPECT = 0.03
+#: frequencies of the margin figures [rad/s] (as the disk margin's Nyquist view)
+VIEW_OMEGA = np.geomspace(1e-1, 1e6, 2000)
+_NYQUIST_AXES = ("Re L(jw) [-]", "Im L(jw) [-]")
+
+Loop = Callable[[np.ndarray], np.ndarray]
+
+
+def loop_crossings(spec: Any, design: Any, load: Any) -> tuple[Loop, tuple[Crossover, ...],
+                                                                tuple[tuple[float, float], ...]]:
+    """``L`` of one scenario with its gain and phase crossovers, as the exact metric finds them.
+
+    Returns
+    -------
+    L : callable
+        ``omega [rad/s] -> L(j omega)`` (:func:`seaopt.loop.responses.response_function`).
+    crossovers : tuple of Crossover
+        Gain crossovers with their phase [deg] and delay [s] margins.
+    phase_crossovers : tuple of (float, float)
+        ``(omega [rad/s], gain margin [dB])`` where ``L`` crosses the negative real axis.
+    """
+    h = response_function(spec, "L", design, load)
+    cross, phases = margins(h, MetricGrid().omega())
+    return h, cross, phases
+
+
+def _nyquist_curve(h: Loop, load: Any) -> Curve:
+    values = h(VIEW_OMEGA)
+    return Curve(load_label(load), values.real, values.imag)
+
+
+def _at(h: Loop, omega: list[float]) -> np.ndarray:
+    """``L`` at the given frequencies [rad/s] (an empty array for none)."""
+    return h(np.asarray(omega, dtype=float))
+
+
+def lag_deg(values: np.ndarray) -> np.ndarray:
+    """``(arg L + 180) mod 360`` [deg], the lag a delay may add before ``L`` reaches -180 deg.
+
+    As :func:`seaopt.loop.metrics.margins` measures it at a crossover; the jumps where ``L``
+    crosses the negative real axis are broken by a nan, so a figure draws no vertical line.
+    """
+    lag = np.degrees(np.mod(np.angle(values) + math.pi, 2.0 * math.pi))
+    lag[1:][np.abs(np.diff(lag)) > 180.0] = math.nan
+    return lag
 
 
 @dataclass(frozen=True)
@@ -63,6 +117,22 @@ class PhaseMargin(Goal):
             re, _ = b.value("L", ca.exp(lwg[i]), b.loads[i])
             b.add(f"{self.key}[{i}]", re + ca.cos(level * math.pi / 180.0), 0.0, math.inf)
 
+    def view(self, spec: Any, design: Any, loads: tuple[Any, ...]) -> tuple[GoalView, ...]:
+        curves, points = [], []
+        for ld in loads:
+            h, cross, _ = loop_crossings(spec, design, ld)
+            at = _at(h, [c.omega for c in cross])  # on the unit circle, to the root-finder's tolerance
+            curves.append(_nyquist_curve(h, ld))
+            points.append(Points("gain crossovers (|L| = 1)", at.real, at.imag,
+                                 np.array([c.pm_deg < self.level for c in cross], dtype=bool)))
+        # the crossings of the unit circle within PM of -1, drawn as the wedge of the unit disk
+        arc = np.radians(np.linspace(180.0 - self.level, 180.0 + self.level, 181))
+        sector = Region(f"phase margin < {self.level:g} deg", np.r_[0.0, np.cos(arc), 0.0],
+                        np.r_[0.0, np.sin(arc), 0.0])
+        title = f"{self.label} >= {self.level:g} deg: L crosses |L| = 1 off the red sector"
+        return (GoalView(f"goal_{self.key}", title, *_NYQUIST_AXES, tuple(curves), None, "min",
+                         kind="nyquist", points=tuple(points), regions=(sector,), verdict="points"),)
+
 
 @dataclass(frozen=True)
 class DelayMargin(Goal):
@@ -91,6 +161,24 @@ class DelayMargin(Goal):
             wg = ca.exp(lwg[i])
             re, im = b.value("L", wg, b.loads[i])
             b.add(f"{self.key}[{i}]", math.pi + ca.atan2(im, re) - wg * level, 0.0, math.inf)
+
+    def view(self, spec: Any, design: Any, loads: tuple[Any, ...]) -> tuple[GoalView, ...]:
+        curves, points = [], []
+        for ld in loads:
+            h, cross, _ = loop_crossings(spec, design, ld)
+            curves.append(Curve(load_label(ld), VIEW_OMEGA, lag_deg(h(VIEW_OMEGA))))
+            # the lag at a crossover is dm_s * omega: the metric's own value, not re-measured
+            points.append(Points("gain crossovers (|L| = 1)", np.array([c.omega for c in cross]),
+                                 np.degrees([c.dm_s * c.omega for c in cross]),
+                                 np.array([c.dm_s < self.level for c in cross], dtype=bool)))
+        # no lag reaches 360 deg: above 2 pi / DM every crossover breaks the goal, the line stops there
+        top = min(float(VIEW_OMEGA[-1]), 2.0 * math.pi / self.level if self.level > 0.0 else math.inf)
+        w = np.r_[VIEW_OMEGA[VIEW_OMEGA < top], top]
+        limit = Curve(f"lag of a {1e3 * self.level:g} ms delay, w DM", w, np.degrees(w * self.level))
+        title = f"{self.label} >= {1e3 * self.level:g} ms: lag at each gain crossover >= w DM"
+        return (GoalView(f"goal_{self.key}", title, "frequency [rad/s]",
+                         "lag before -180 deg, (arg L + 180) mod 360 [deg]", tuple(curves), limit, "min",
+                         points=tuple(points), verdict="points"),)
 
 
 @dataclass(frozen=True)
@@ -139,3 +227,18 @@ class GainMargin(Goal):
                 w = min(bad, key=lambda w: abs(dict(m.phase_crossovers)[w]))
                 refine[i] = moved(refine[i], w, math.inf)
         x.move(f"{self.key}:omega", refine)
+
+    def view(self, spec: Any, design: Any, loads: tuple[Any, ...]) -> tuple[GoalView, ...]:
+        curves, points = [], []
+        for ld in loads:
+            h, _, phases = loop_crossings(spec, design, ld)
+            at = _at(h, [w for w, _ in phases])
+            curves.append(_nyquist_curve(h, ld))
+            points.append(Points("phase crossovers (Re L < 0)", at.real, np.zeros(at.size),
+                                 np.array([abs(gm) < self.level for _, gm in phases], dtype=bool)))
+        g = 10.0 ** (self.level / 20.0)
+        segment = Region(f"|GM| < {self.level:g} dB: [{-g:.3g}, {-1.0 / g:.3g}]",
+                         np.array([-g, -1.0 / g]), np.zeros(2), closed=False)
+        title = f"gain margin >= {self.level:g} dB: L crosses the real axis off the red segment"
+        return (GoalView(f"goal_{self.key}", title, *_NYQUIST_AXES, tuple(curves), None, "min",
+                         kind="nyquist", points=tuple(points), regions=(segment,), verdict="points"),)

@@ -17,6 +17,10 @@ A loop delay has no characteristic polynomial (infinitely many poles; their damp
 to 0 along the root chains), so both goals refuse a problem with ``controller.loop_delay_s > 0``
 with a one-line :class:`~seaopt.errors.ValidationError` from whichever hook meets it first (the
 gridded guess, in ``tune``; the exact metric, in ``evaluate``).
+
+Figure: the pole map of every scenario (the exact route's poles) with the forbidden part of the
+``s``-plane (:meth:`PoleGoal.region`) shaded, each pole red where its own damping or decay rate
+is below the level.
 """
 
 from __future__ import annotations
@@ -44,8 +48,18 @@ from ..loop.responses import LoopSpec
 from .base import Goal, Sense
 from .context import GuessBatch, RowBuilder, Scenario
 from .control import ControlScenario
+from .view import GoalView, Points, Region, load_label
 
-__all__ = ["PoleGoal", "DampingMin", "DecayRateMin"]
+__all__ = ["PoleGoal", "DampingMin", "DecayRateMin", "pole_window"]
+
+
+def pole_window(poles: np.ndarray, edge: float) -> tuple[float, float, float, float]:
+    """``(x_lo, x_hi, y_lo, y_hi)`` [1/s] showing every pole, the origin and the line ``Re s = edge``."""
+    re = np.r_[poles.real, 0.0, edge]
+    span = float(np.ptp(re)) or 1.0
+    half = 1.1 * max(float(np.max(np.abs(poles.imag), initial=0.0)), 0.25 * span)
+    pad = 0.1 * span
+    return float(np.min(re)) - pad, float(np.max(re)) + pad, -half, half
 
 
 @dataclass(frozen=True)
@@ -93,6 +107,30 @@ class PoleGoal(Goal):
             if at_origin:  # a pole at s = 0 in every design: damping and decay rate 0 >= level
                 b.add(f"{self.key}:origin[{i}]", -level, 0.0, math.inf)
 
+    def violating(self, poles: np.ndarray) -> np.ndarray:
+        """Per pole: its own metric (:meth:`of_poles` of that pole alone) is below the level."""
+        return np.array([not self.of_poles(p[None]) >= self.level for p in poles], dtype=bool)
+
+    def edge(self) -> float:
+        """``Re s`` [1/s] where the region's boundary meets the real axis (the pole map shows it)."""
+        return 0.0
+
+    def region(self, reach: float) -> Region:
+        """The part of the ``s``-plane where a pole breaks the goal, cut off at ``reach`` [1/s]."""
+        raise NotImplementedError
+
+    def view(self, spec: Any, design: Any, loads: tuple[Any, ...]) -> tuple[GoalView, ...]:
+        if spec.delay > 0.0:
+            return ()  # infinitely many poles: the goal refuses the problem, there is nothing to draw
+        sets = [(ld, minimal_poles(spec, design, ld)) for ld in loads]
+        points = tuple(Points(load_label(ld), p.real, p.imag, self.violating(p)) for ld, p in sets)
+        window = pole_window(np.concatenate([p for _, p in sets]), self.edge())
+        unit = "" if self.unit == "-" else f" {self.unit}"
+        title = f"{self.label} >= {self.level:g}{unit}: no closed-loop pole in the red region"
+        return (GoalView(f"goal_{self.key}", title, "Re s [1/s]", "Im s [rad/s]", (), None, "min",
+                         kind="poles", points=points, regions=(self.region(10.0 * max(map(abs, window))),),
+                         verdict="points", window=window),)
+
 
 @dataclass(frozen=True)
 class DampingMin(PoleGoal):
@@ -113,6 +151,12 @@ class DampingMin(PoleGoal):
         theta = ca.asin(level)
         return damping_rows(p, lambda k: ca.cos(k * theta), lambda k: ca.sin(k * theta))
 
+    def region(self, reach: float) -> Region:
+        # damping -cos(arg s) < zeta where |arg s| < 180 deg - acos(zeta): all but the left cone
+        half = math.pi - math.acos(self.level)
+        arc = reach * np.exp(1j * np.linspace(-half, half, 181))
+        return Region(f"damping < {self.level:g}", np.r_[0.0, arc.real, 0.0], np.r_[0.0, arc.imag, 0.0])
+
 
 @dataclass(frozen=True)
 class DecayRateMin(PoleGoal):
@@ -130,3 +174,11 @@ class DecayRateMin(PoleGoal):
 
     def conditions(self, p: list[Any], level: ca.SX) -> list[Any]:
         return decay_rows(p, level)
+
+    def edge(self) -> float:
+        return -self.level
+
+    def region(self, reach: float) -> Region:
+        a = self.level
+        return Region(f"decay rate < {a:g} 1/s (Re s > {-a:g})", np.array([-a, reach, reach, -a]),
+                      np.array([-reach, -reach, reach, reach]))

@@ -81,15 +81,13 @@ class StepGoal(Goal):
         # a final value within the DC estimate's error of 0 is 0 (e.g. PD only, free load): the
         # exact route's limit is exactly 0 there, and metrics relative to it do not exist
         final = 0.0 if abs(final) <= DC_ZERO else final
-        cs = c._get(f"step:{self.map_name}", lambda: ControlStep(c.closed_loop(), "y", inp, final, origin))
+        cs = c.cached(f"step:{self.map_name}", lambda: ControlStep(c.closed_loop(), "y", inp, final, origin))
         return float(self.metric(cs))
 
     def batch(self, b: GuessBatch, load: Any) -> tuple[np.ndarray, np.ndarray]:
         """``(y, y_f)`` of every design of the batch on :data:`GUESS_TIMES` (cached per map and load)."""
-        key = ("step", self.map_name, load)
-        if key not in b._cache:
-            b._cache[key] = batch_step(b.spec, self.map_name, b.Kp, b.Kd, b.wc, load, GUESS_TIMES)
-        return b._cache[key]
+        return b.cached(("step", self.map_name, load),
+                        lambda: batch_step(b.spec, self.map_name, b.Kp, b.Kd, b.wc, load, GUESS_TIMES))
 
     def envelope(self, t: np.ndarray) -> np.ndarray | None:
         """The bound of :meth:`view`'s curves at times ``t`` [s] (``None``: no envelope)."""
