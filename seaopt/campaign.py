@@ -3,8 +3,11 @@
 A problem is drawn from the bundled catalogue (``problems/catalogue``, plus the paper's plant):
 every plant parameter scaled by a factor in ``[1/3, 3]``, one to three loads around the catalogue's
 range (free or with viscous friction), random goals at random levels, a loop delay in ``[0, 0.5]``
-ms, and the mode ``"rule"`` or ``"free"``. :func:`run_case` tunes and evaluates it and checks the
-documented contract; it never raises for a valid problem.
+ms, and the mode ``"rule"`` or ``"free"``. Two families of goals: the report's (:data:`LEVELS`)
+and the wider vocabulary of sensitivity, disk-margin, passivity, pole and step goals
+(:data:`VOCABULARY`; pole and step goals draw no loop delay, which they refuse).
+:func:`run_case` tunes (within :data:`TIME_LIMIT_S`) and evaluates it and checks the documented
+contract; it never raises for a valid problem.
 """
 
 from __future__ import annotations
@@ -25,14 +28,31 @@ from .problem import TuningProblem, load_problem
 from .tuning.solve import tune
 from .tuning.status import INFEASIBLE, OPTIMAL, STATUSES
 
-__all__ = ["Case", "Outcome", "draw_case", "run_case", "catalogue"]
+__all__ = ["Case", "Outcome", "draw_case", "run_case", "catalogue", "LEVELS", "VOCABULARY", "FAMILIES",
+           "TIME_LIMIT_S"]
 
-#: goal key -> (low, high) of the random level
+#: the report's goals: key -> (low, high) of the random level
 LEVELS: dict[str, tuple[float, float]] = {
     "phase_margin_deg": (20.0, 75.0), "delay_margin_s": (2e-4, 3e-3), "bandwidth_min": (5.0, 150.0),
     "effort_max_db": (6.0, 25.0), "gain_margin_db": (3.0, 20.0), "dc_gain_min": (0.5, 1.0),
     "peak_ry_max_db": (0.0, 6.0), "peak_dy_max_db": (-40.0, -10.0), "peak_ny_max_db": (0.0, 6.0),
 }
+#: the wider vocabulary (with two of the report's goals, so families mix): key -> (low, high)
+VOCABULARY: dict[str, tuple[float, float]] = {
+    "sensitivity_peak_max_db": (1.0, 10.0), "complementary_peak_max_db": (0.5, 6.0),
+    "noise_effort_peak_max_db": (10.0, 70.0), "disk_margin_min": (0.2, 1.5), "passive": (0.0, 0.1),
+    "damping_min": (0.1, 0.8), "decay_rate_min": (0.05, 30.0), "overshoot_max_pct": (2.0, 30.0),
+    "rise_time_max_s": (1e-3, 0.1), "settling_time_max_s": (0.05, 5.0),
+    "disturbance_recovery_max_s": (0.05, 5.0), "phase_margin_deg": (20.0, 75.0),
+    "bandwidth_min": (5.0, 150.0),
+}
+#: family name -> its goals
+FAMILIES = {"report": LEVELS, "vocabulary": VOCABULARY}
+#: goals that refuse a loop delay (no characteristic polynomial, no step response of finite order)
+NO_DELAY = ("damping_min", "decay_rate_min", "overshoot_max_pct", "rise_time_max_s", "settling_time_max_s",
+            "disturbance_recovery_max_s")
+#: wall-time budget of one tune of the campaign [s]: longer counts as what it is (a time-limit status)
+TIME_LIMIT_S = 120.0
 
 
 def catalogue(root: str | Path) -> tuple[TuningProblem, ...]:
@@ -50,8 +70,13 @@ class Case:
     mode: str
 
 
-def draw_case(rng: np.random.Generator, bases: tuple[TuningProblem, ...]) -> Case:
-    """A random valid problem (:class:`~seaopt.errors.SeaoptError` if the draw is out of range)."""
+def draw_case(rng: np.random.Generator, bases: tuple[TuningProblem, ...],
+              goals: dict[str, tuple[float, float]] = LEVELS) -> Case:
+    """A random valid problem with one to four of ``goals``.
+
+    Raises :class:`~seaopt.errors.SeaoptError` if the draw is out of range. The default family
+    draws what it always drew, so a seed keeps naming one problem.
+    """
     base = bases[int(rng.integers(len(bases)))]
     scale = {f: float(np.exp(rng.uniform(-math.log(3.0), math.log(3.0)))) for f in SEAParams.field_names()}
     plant = SEAParams(**{f: getattr(base.plant, f) * scale[f] for f in SEAParams.field_names()})
@@ -59,14 +84,18 @@ def draw_case(rng: np.random.Generator, bases: tuple[TuningProblem, ...]) -> Cas
     inertias = sorted({float(np.round(np.exp(rng.uniform(math.log(0.02), math.log(10.0))), 6))
                        for _ in range(int(rng.integers(1, 4)))})
     loads = tuple(Load(I_l=i, d_l=d_l) for i in inertias)
-    levels: dict[str, Any] = {k: None for k in LEVELS}
-    for key in rng.choice(sorted(LEVELS), size=int(rng.integers(1, 5)), replace=False):
-        lo, hi = LEVELS[str(key)]
+    levels: dict[str, Any] = {k: None for k in {*LEVELS, *goals}}
+    for key in rng.choice(sorted(goals), size=int(rng.integers(1, 5)), replace=False):
+        lo, hi = goals[str(key)]
         levels[str(key)] = float(rng.uniform(lo, hi))
     if d_l > 0.0 and rng.random() < 0.3:
         levels["effort_map"] = "loaded"
+    if goals is not LEVELS and levels.get("passive") is not None:
+        levels["passive_above"] = float(np.exp(rng.uniform(math.log(100.0), math.log(3000.0))))
     requirements = base.requirements.replace(**levels)
     delay = 0.0 if rng.random() < 0.7 else float(rng.uniform(0.0, 5e-4))
+    if any(levels.get(k) is not None for k in NO_DELAY):
+        delay = 0.0
     problem = dataclasses.replace(
         base, name=f"{base.name}_random", plant=plant, loads=loads, requirements=requirements,
         loop_delay_s=delay, objective=dataclasses.replace(base.objective, design_load=loads[0]))
@@ -85,7 +114,7 @@ class Outcome:
 def run_case(case: Case) -> Outcome:
     """Tune and evaluate ``case``; record any break of the contract (a traceback is one)."""
     try:
-        result = tune(case.problem, mode=case.mode)  # type: ignore[arg-type]
+        result = tune(case.problem, mode=case.mode, time_limit_s=TIME_LIMIT_S)  # type: ignore[arg-type]
         ev = evaluate(case.problem, result.design)
     except SeaoptError as err:
         return Outcome("rejected", str(err), ())

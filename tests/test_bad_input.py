@@ -314,11 +314,12 @@ SIM_WC_BAD = [*WC_BAD, "2e4", "12567"]
 DURATION_BAD = ["nan", "inf", "0", "-1", "0.001", "1e9", "1e300", "x", ""]
 DELAY_BAD = ["-1", "1.5", "1e3", str(10**9), "1000000", "x", "", "nan"]
 SEED_BAD = ["-1", str(2**32), str(10**30), "1.5", "x", "", "nan"]
+TIME_BAD = ["0", "-1", "1e-9", "1e6", "nan", "inf", "x", ""]
 
 #: what each numeric option's refusal must name besides the option (its range)
 BAD_OPTIONS: dict[str, dict[str, list[str]]] = {
     "evaluate": {"--kp": KP_BAD, "--kd": KD_BAD, "--wc": WC_BAD, "--kd-rule": ["fits", "", "FIT"]},
-    "tune": {"--mode": ["Free", "", "rules", "exact"]},
+    "tune": {"--mode": ["Free", "", "rules", "exact"], "--time-limit": TIME_BAD},
     "simulate": {"--kp": KP_BAD, "--kd": KD_BAD, "--wc": SIM_WC_BAD, "--duration": DURATION_BAD,
                  "--delay-samples": DELAY_BAD, "--seed": SEED_BAD},
     "mu": {},
@@ -333,7 +334,7 @@ GOOD: dict[str, list[str]] = {
 }
 REQUIRED = {"evaluate": ["--kp", "--wc"], "simulate": ["--out"], "mu": ["--out"], "report": ["--out"]}
 #: options that take a value
-VALUED = {"evaluate": ["--kp", "--kd", "--wc", "--kd-rule"], "tune": ["--mode", "--plot"],
+VALUED = {"evaluate": ["--kp", "--kd", "--wc", "--kd-rule"], "tune": ["--mode", "--plot", "--time-limit"],
           "simulate": ["--kp", "--kd", "--wc", "--duration", "--delay-samples", "--seed", "--out"],
           "mu": ["--out"], "report": ["--out"]}
 UNKNOWN = ["--sed", "--kp2", "-x", "--jsonn", "--plot-dir", "--synthesise", "--Kp", "--mode=free"]

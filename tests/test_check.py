@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 from conftest import SPECS
+from numpy.testing import assert_allclose
 
 from seaopt.check import TOLERANCES, cross_check
 from seaopt.goals import REGISTRY, Requirements
@@ -66,18 +67,28 @@ def test_wrong_stability_verdict_is_flagged():
 
 @pytest.mark.parametrize("corner", [2e-3, 3.0, 4.4e4, 9e6])
 def test_chunked_dense_crossing_is_the_whole_grid_one(corner):
-    """The chunked scan stops early but returns the whole grid's first interpolated crossing."""
+    """The chunked scan stops early but brackets the whole grid's first crossing, then root-finds it."""
     def mag(w):
         return 1.0 / np.sqrt(1.0 + (w / corner) ** 2)
 
     level = 1.0 / math.sqrt(2.0)
     g = np.log(mag(DENSE)) - math.log(level)
     i = int(np.flatnonzero(np.sign(g[:-1]) != np.sign(g[1:]))[0])
-    lw = np.log(DENSE)
-    whole = math.exp(lw[i] - g[i] * (lw[i + 1] - lw[i]) / (g[i + 1] - g[i]))
-    assert math.isclose(first_dense_crossing(mag, level), whole, rel_tol=1e-14)  # same formula, ulps
-    assert math.isclose(whole, corner, rel_tol=1e-6)  # log-log interpolation on 2000 points per decade
+    found = first_dense_crossing(mag, level)
+    assert DENSE[i] <= found <= DENSE[i + 1]
+    assert_allclose(found, corner, rtol=1e-12)  # Brent's method on mag itself, to ~1e-14
 
 
-def test_dense_crossing_is_nan_without_one():
-    assert math.isnan(first_dense_crossing(lambda w: np.ones_like(w), 0.5))
+@pytest.mark.parametrize("zeta", [0.05, 0.3, 0.7])
+def test_dense_crossing_is_root_found(zeta):
+    """The python-control route's first crossing of a second-order magnitude is exact, not interpolated.
+
+    ``|1/(s^2 + 2 zeta s + 1)|`` falls through ``1/sqrt(2)`` of its DC value at the known
+    ``w^2 = 1 - 2 zeta^2 + sqrt((1 - 2 zeta^2)^2 + 1)``; log-log interpolation on the dense grid
+    alone misses it by ~1e-7 (relative), Brent's method does not.
+    """
+    def mag(w):
+        return np.abs(1.0 / ((1j * w) ** 2 + 2 * zeta * 1j * w + 1.0))
+
+    a = 1 - 2 * zeta**2
+    assert_allclose(first_dense_crossing(mag, 2**-0.5), math.sqrt(a + math.sqrt(a * a + 1)), rtol=1e-12)

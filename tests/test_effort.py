@@ -14,7 +14,7 @@ from seaopt.loop.controller import Design
 from seaopt.loop.metrics import nominal_effort_db
 from seaopt.loop.model import Load
 from seaopt.problem import Bounds, load_problem
-from seaopt.tuning.nlp import EFFORT_INFEASIBLE, TuningNLP
+from seaopt.tuning.nlp import PROVEN_INFEASIBLE, TuningNLP
 from seaopt.tuning.solve import Tuner, backed_off
 
 
@@ -89,7 +89,7 @@ def test_effort_infeasible_before_ipopt(paper):
     )
     result = Tuner().tune(problem, check=False)
     assert result.status == "infeasible"
-    assert result.solver.return_status == EFFORT_INFEASIBLE
+    assert result.solver.return_status == PROVEN_INFEASIBLE
     assert result.solver.iterations == 0
     assert "effort_max_db" in result.violated
     assert result.design.Kp == pytest.approx(2.0)  # the least effort the bounds allow

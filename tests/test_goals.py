@@ -65,7 +65,8 @@ CASES: dict[str, Case] = {
                           active=False),
     "dc_gain_min": Case(L1, {"dc_gain_min": 0.3, "effort_max_db": None}, {"dc_gain_min": 2.0},
                         problem={"bounds": Bounds(wc=(1.0, 5.0))}),
-    "effort_max_db": Case(L1, {}, {"effort_max_db": 0.0}),
+    # K_p = 0 reaches 0 dB exactly (|H_ru^n| <= lambda + K_p = 1): below it nothing does
+    "effort_max_db": Case(L1, {}, {"effort_max_db": -1.0}),
     "peak_ry_max_db": Case(L1, {"peak_ry_max_db": -0.1, "effort_max_db": None, **NO_DM},
                            {"peak_ry_max_db": -30.0}),
     "peak_dy_max_db": Case(L1, {"peak_dy_max_db": -32.5, **NO_DM}, {"peak_dy_max_db": -80.0}, mode="free"),

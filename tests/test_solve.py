@@ -185,3 +185,20 @@ def test_result_json(paper, tuner):
     assert {"Kp", "wc", "objective", "feasible"} <= set(data["initial_guess"])
     assert "max_discrepancy" in data["check"] or data["check"]["agrees"] is None
     assert len(data["scenarios"]) == 1 and data["requirements"]
+
+
+@pytest.mark.parametrize("limit", [1e-3, 0.05])
+def test_time_limit_ends_with_an_honest_status(paper, limit):
+    """A budget too short to finish: the run stops, says why, and never claims optimality or infeasibility."""
+    result = tune(paper, time_limit_s=limit, check=False)
+    if result.status == "optimal":  # 50 ms can be enough on a fast machine: then nothing was cut
+        return
+    assert result.status in ("feasible", "solver_failure"), result.message
+    assert f"time limit of {limit:g} s" in result.message
+    assert result.status != "feasible" or result.evaluation.feasible
+
+
+@pytest.mark.parametrize("limit", [0.0, -1.0, math.inf, math.nan, 1e6])
+def test_time_limit_out_of_range_is_refused(limit):
+    with pytest.raises(ValueError, match="time_limit_s must be in"):
+        Tuner(time_limit_s=limit)

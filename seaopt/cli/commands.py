@@ -68,7 +68,7 @@ def run_tune(args: argparse.Namespace, progress: Progress) -> int:
     problem = load_problem(args.problem)
     if args.plot is not None:
         check_writable(args.plot)
-    tuner = Tuner(mode=args.mode)
+    tuner = Tuner(mode=args.mode, time_limit_s=args.time_limit)
     # Tuner.tune runs its stages in one call: name them here, report how it ended after
     progress(f"tune {problem.name} ({args.mode} mode): grid guess, IPOPT solve, exact check, "
              "python-control cross-check ...")

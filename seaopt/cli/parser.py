@@ -10,6 +10,7 @@ from typing import Any, NoReturn
 
 from ..errors import SeaoptError
 from ..loop.controller import DESIGN_RANGES
+from ..problem.budgets import TIME_LIMIT, TIME_LIMIT_DEFAULT
 from .simulate import DELAY_SAMPLES_MAX, DURATION_MIN, simulate_epilog
 
 __all__ = [
@@ -174,6 +175,11 @@ def build_parser() -> argparse.ArgumentParser:
     add_common(tu, json_flag=True)
     tu.add_argument("--mode", choices=("rule", "free"), default="rule",
                     help="Kd from the damping-rule fit (default) or a free variable with damping >= zeta")
+    tu.add_argument("--time-limit", dest="time_limit", default=TIME_LIMIT_DEFAULT, metavar="S",
+                    type=number_type("--time-limit", TIME_LIMIT.lo, TIME_LIMIT.hi, unit="s"),
+                    help=f"wall-time budget of the tune [s], in [{TIME_LIMIT.lo:g}, {TIME_LIMIT.hi:g}] "
+                         f"(default {TIME_LIMIT_DEFAULT:g}): then the best design found is returned, "
+                         "marked as not proven optimal")
     tu.add_argument("--plot", metavar="DIR", default=None,
                     help="save the objective landscape (report Fig. 7) as DIR/landscape.png and each goal "
                          "against its bound, shaded where violated, as DIR/goal_<key>.png")

@@ -145,6 +145,11 @@ class Block:
     upper: float = math.inf
 
 
+#: designs ``(K_p, K_d [s], w_c [rad/s])`` at which :meth:`RowBuilder.fixed_dc` compares DC values
+DC_PROBES = ((0.137, 3.1e-4, 2.3), (0.93, 0.0071, 41.0), (4.4, 0.023, 540.0), (17.0, 0.11, 3300.0),
+             (63.0, 0.57, 1.9e4), (2.6, 2.9, 0.61))
+
+
 class RowBuilder:
     """The CasADi NLP under construction: named variables, parameters and rows.
 
@@ -285,6 +290,27 @@ class RowBuilder:
         if key not in self.state:
             self.state[key] = casadi_dc_value(self.spec, name, d_l=self.d_l)
         return self.state[key](self.Kp, self.Kd, self.wc, I_l)
+
+    def fixed_dc(self, name: str) -> Callable[[float], float | None]:
+        """The DC limit of a map at a load inertia ``I_l`` when no design moves it, else ``None``.
+
+        The DC value is a rational function of ``K_p, K_d, w_c``; it counts as fixed when it does
+        not depend on them symbolically, or when it takes one value (to 1e-12, relative) at
+        :data:`DC_PROBES` spread over the design ranges: a non-constant rational function of the
+        low degree of these loops does not do that. A peak goal below such a value is infeasible
+        whatever the design (a certificate).
+        """
+        self.dc(name, self.loads[0])  # builds the function once
+        fn = self.state[f"dc:{name}"]
+
+        def value(inertia: float) -> float | None:
+            values = np.array([float(fn(kp, kd, wc, inertia)) for kp, kd, wc in DC_PROBES])
+            if not np.all(np.isfinite(values)):
+                return None
+            spread = float(np.max(values) - np.min(values))
+            return float(values[0]) if spread <= 1e-12 * max(float(np.max(np.abs(values))), 1e-300) else None
+
+        return value
 
     # ------------------------------------------------------------------ shared pieces
     def last_gain_crossover(self) -> ca.SX:

@@ -52,17 +52,30 @@ def _in_range(w: np.ndarray) -> np.ndarray:
 
 
 def first_dense_crossing(mag: Callable[[np.ndarray], np.ndarray], level: float) -> float:
-    """First crossing of ``mag = level`` on :data:`DENSE`, interpolated in log-log.
+    """First crossing of ``mag = level`` on :data:`DENSE`, root-found between its grid points.
 
     :data:`DENSE` is evaluated in chunks from its low end and the scan stops at the first
-    sign change: the result is that of the whole grid, at a fraction of its cost.
+    sign change, which Brent's method then refines on ``mag`` itself: log-log interpolation
+    alone is off by up to ~1e-6 (relative) where ``|H|`` bends near the crossing, as much
+    as the cross-check's tolerance.
     """
+    from scipy.optimize import brentq
+
     for start in range(0, DENSE.size - 1, DENSE_CHUNK):
         stop = min(start + DENSE_CHUNK + 1, DENSE.size)  # one point of overlap with the next chunk
         w = DENSE[start:stop]
         found = float(first_crossings(w, mag(w), level))
-        if not math.isnan(found):
-            return found
+        if math.isnan(found):
+            continue
+        k = int(np.searchsorted(w, found))
+        a, b = w[max(k - 1, 0)], w[min(k, w.size - 1)]
+
+        def excess(x: float) -> float:
+            return float(np.log(mag(np.array([math.exp(x)]))[0] / level))
+
+        if a < b and excess(math.log(a)) * excess(math.log(b)) < 0.0:
+            return math.exp(brentq(excess, math.log(a), math.log(b), xtol=1e-14, rtol=1e-14))
+        return found
     return math.nan
 
 

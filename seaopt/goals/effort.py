@@ -8,7 +8,9 @@ no rows, and a proof of infeasibility when even the lower bound of ``K_p`` excee
 Otherwise ``|H_ru^n(j w)|^2 <= 10^(level/10)`` on the grid, on movable samples the
 exchange step puts around the exact peak, and at ``w -> inf`` (``(lambda + K_p)^2``).
 
-Loaded effort (``effort_map = "loaded"``): the same bound on each loaded loop's ``H_ru``.
+Loaded effort (``effort_map = "loaded"``): the same bound on each loaded loop's ``H_ru``, with
+the rows of a peak (:func:`~seaopt.goals.peaks.peak_rows`: grid, movable samples, the DC limit,
+where load friction often puts the peak) and the limit at infinity.
 A free load makes it unbounded at DC, so it is rejected up front unless ``d_l > 0``.
 """
 
@@ -29,6 +31,7 @@ from .base import Goal, Sense
 from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
 from .control import ControlScenario
 from .effort_rule import EffortRule
+from .peaks import exchange_peaks, peak_rows
 from .sampling import N_REFINE
 from .view import Curve, GoalView
 
@@ -153,8 +156,9 @@ class LoadedEffort(NominalEffort):
 
     def rows(self, b: RowBuilder) -> None:
         bound = 10.0 ** (b.level(self) / 10.0)
-        for i in range(b.n_scenarios):
-            b.add(f"{self.key}[{i}]", b.mag2("H_ru", b.grid, b.loads[i]) / bound - 1.0, -math.inf, 0.0)
+        peak_rows(b, self.key, "H_ru", bound)  # with d_l > 0 the loaded peak is often at DC
+        b.add(f"{self.key}:inf", (b.spec.lam + b.Kp) ** 2 / bound - 1.0, -math.inf, 0.0)  # |H_ru(j inf)|
 
     def exchange(self, x: ExchangeContext) -> None:
-        """No movable samples: a peak between grid points refines the grid."""
+        if self.key in x.violated:
+            exchange_peaks(x, self.key, "H_ru", tuple(m.effort_loaded_db > self.level for m in x.scenarios))

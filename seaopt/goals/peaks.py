@@ -11,6 +11,7 @@ without a rebuild.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -25,7 +26,7 @@ from .control import ControlScenario, map_peak
 from .sampling import N_REFINE, moved
 from .view import Curve, GoalView, load_label
 
-__all__ = ["PeakGoal", "PeakRy", "PeakDy", "PeakNy"]
+__all__ = ["PeakGoal", "PeakRy", "PeakDy", "PeakNy", "peak_rows", "exchange_peaks"]
 
 
 @dataclass(frozen=True)
@@ -50,15 +51,7 @@ class PeakGoal(Goal):
         return np.asarray(db(np.abs(b.response(self.map_name, load)).max(axis=1)))
 
     def rows(self, b: RowBuilder) -> None:
-        bound = 10.0 ** (b.level(self) / 10.0)
-        default = np.tile(np.geomspace(b.grid[0], b.grid[-1], N_REFINE), (b.n_scenarios, 1))
-        refine = b.sample(f"{self.key}:omega", default)
-        for i in range(b.n_scenarios):
-            b.add(f"{self.key}[{i}]", b.mag2(self.map_name, b.grid, b.loads[i]) / bound - 1.0, -math.inf, 0.0)
-            b.add(f"{self.key}:refine[{i}]", b.mag2(self.map_name, refine[i, :], b.loads[i]) / bound - 1.0,
-                  -math.inf, 0.0)
-            # the supremum includes w = 0, below the grid: the exact DC limit as its own row
-            b.add(f"{self.key}:dc[{i}]", b.dc(self.map_name, b.loads[i]) ** 2 / bound - 1.0, -math.inf, 0.0)
+        peak_rows(b, self.key, self.map_name, 10.0 ** (b.level(self) / 10.0))
 
     def view(self, spec: Any, design: Any, loads: tuple[Any, ...]) -> tuple[GoalView, ...]:
         w = np.geomspace(1e-1, 1e6, 1400)
@@ -69,17 +62,52 @@ class PeakGoal(Goal):
                          f"{self.label} [dB]", curves, limit, "max"),)
 
     def exchange(self, x: ExchangeContext) -> None:
-        if self.key not in x.violated:
-            return
-        refine = np.array(x.samples[f"{self.key}:omega"], dtype=float)
-        for i, (load, m) in enumerate(zip(x.loads, x.scenarios, strict=True)):
-            if float(getattr(m, self.metric_field)) > self.level:
-                h = response_function(x.spec, self.map_name, x.design, load)
-                dc = dc_value(x.spec, self.map_name, x.design, load)
-                _, where = peak(h, MetricGrid().omega(), dc, at_infinity=True)
-                if 0.0 < where < math.inf:  # a peak at DC or infinity is no sample's business
-                    refine[i] = moved(refine[i], where, math.inf)  # earlier peaks keep their samples
-        x.move(f"{self.key}:omega", refine)
+        if self.key in x.violated:
+            exchange_peaks(x, self.key, self.map_name,
+                           tuple(float(getattr(m, self.metric_field)) > self.level for m in x.scenarios))
+
+
+def peak_rows(b: RowBuilder, key: str, map_name: str, bound: Any) -> None:
+    """``|H(jw)|^2 <= bound`` of every load: on the grid, on movable samples ``key:omega``, at DC.
+
+    Shared by every goal on the peak of a loaded map (the peaks, the loaded effort).
+    """
+    default = np.tile(np.geomspace(b.grid[0], b.grid[-1], N_REFINE), (b.n_scenarios, 1))
+    refine = b.sample(f"{key}:omega", default)
+    for i in range(b.n_scenarios):
+        b.add(f"{key}[{i}]", b.mag2(map_name, b.grid, b.loads[i]) / bound - 1.0, -math.inf, 0.0)
+        b.add(f"{key}:refine[{i}]", b.mag2(map_name, refine[i, :], b.loads[i]) / bound - 1.0,
+              -math.inf, 0.0)
+        # the supremum includes w = 0, below the grid: the exact DC limit as its own row
+        b.add(f"{key}:dc[{i}]", b.dc(map_name, b.loads[i]) ** 2 / bound - 1.0, -math.inf, 0.0)
+    dc = b.fixed_dc(map_name)
+    b.on_certificate(lambda problem: _dc_proof(problem, key, map_name, dc))
+
+
+def _dc_proof(problem: Any, key: str, map_name: str, dc: Callable[[float], float | None]) -> str | None:
+    """Why a DC limit no design changes proves the problem infeasible (``None``: it does not)."""
+    level = problem.requirements.get(key).level
+    for load in problem.loads:
+        value = dc(load.I_l)
+        # a hair of slack: a level equal to the DC value up to rounding is no proof
+        at_dc = math.nan if value is None else float(db(abs(value)))
+        if at_dc > level + 1e-9:
+            return (f"`requirements.{key}` = {level:g} dB is below |{map_name}(0)| = {at_dc:g} dB at "
+                    f"I_l = {load.I_l:g} kg m^2, a DC value that no K_p, K_d or w_c changes")
+    return None
+
+
+def exchange_peaks(x: ExchangeContext, key: str, map_name: str, violated: tuple[bool, ...]) -> None:
+    """Move the samples ``key:omega`` of every violated load around its exact peak (:func:`peak_rows`)."""
+    refine = np.array(x.samples[f"{key}:omega"], dtype=float)
+    for i, load in enumerate(x.loads):
+        if violated[i]:
+            h = response_function(x.spec, map_name, x.design, load)
+            dc = dc_value(x.spec, map_name, x.design, load)
+            _, where = peak(h, MetricGrid().omega(), dc, at_infinity=True)
+            if 0.0 < where < math.inf:  # a peak at DC or infinity has its own row
+                refine[i] = moved(refine[i], where, math.inf)  # earlier peaks keep their samples
+    x.move(f"{key}:omega", refine)
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,7 @@ from ..errors import ValidationError
 from ..loop.metrics import MetricGrid, peak
 from ..loop.responses import dc_value, response_function
 from ..loop.sampled import db
-from .base import BACKOFF, Goal, Sense, check_level
+from .base import Goal, Sense, check_level
 from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
 from .control import DENSE, EPS_DC, ControlScenario, peak_of, refined_max
 from .sampling import N_REFINE, moved
@@ -288,9 +288,7 @@ class DiskMargin(ShiftedPeakGoal):
 
         def certificate(problem: Any) -> str | None:
             goal = problem.requirements.get(self.key)
-            # the NLP's problem carries the backed-off level (nlp_level): the stated one decides, since
-            # a loop can reach the ceiling itself
-            stated = goal.level / (1.0 + BACKOFF)
+            stated = goal.level  # the stated level (TuningNLP.solve's `stated`): a loop can reach it
             if stated <= goal.ceiling() * (1.0 + 1e-12):
                 return None
             return (f"`requirements.{self.key}` = {stated:g} exceeds {goal.ceiling():g}, the disk "

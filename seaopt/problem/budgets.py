@@ -20,6 +20,8 @@ __all__ = [
     "MAX_GRID_POINTS",
     "MAX_LOAD_POINTS",
     "REFINEMENT",
+    "TIME_LIMIT",
+    "TIME_LIMIT_DEFAULT",
     "MAX_FILE_BYTES",
     "GRID_OMEGA",
     "LOOP_DELAY",
@@ -45,6 +47,11 @@ MAX_LOAD_POINTS = 40_000
 #: factor by which ``tune`` may refine a problem's grid (four doublings when the exact check finds
 #: what the samples missed); :class:`Grid` and :class:`TuningProblem` accept this much more than a file
 REFINEMENT = 16
+#: wall-time budget of one ``tune`` [s] (default 300, at most a day): no solve starts after it and IPOPT
+#: stops at it. The 1600-problem campaign's median tune took 2.8 s and its slowest 24 min, before the
+#: stability rows and DC certificates; a default keeps a hard problem from looking like a hang
+TIME_LIMIT = ParamRange(1e-3, 86400.0, "s")
+TIME_LIMIT_DEFAULT = 300.0
 #: largest problem file read [bytes]: a problem file is a few kB of text
 MAX_FILE_BYTES = 1_000_000
 #: the optimiser's grid must lie inside the exact metrics' bracketing range (MetricGrid)

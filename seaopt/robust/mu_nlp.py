@@ -45,7 +45,7 @@ from ..tuning.guess import GridPoint
 from ..tuning.nlp import TuningNLP
 from ..tuning.nlp_extension import Extension
 from ..tuning.solve import Tuner, backed_off
-from ..tuning.status import EFFORT_INFEASIBLE
+from ..tuning.status import PROVEN_INFEASIBLE
 from .interconnection import RobustSetup, own_reference, pd_dob_controller, rp_entries
 from .mu import mu_bounds
 
@@ -312,7 +312,8 @@ class MuNLP:
         slots = np.full(N_REFINE, self.omega[-1])
         used, elapsed, refinements = 0, 0.0, 0
         while True:
-            raw = self.nlp.solve(x0, self._backed, extra_p=np.concatenate([self.omega, slots, [level]]))
+            raw = self.nlp.solve(x0, self._backed, extra_p=np.concatenate([self.omega, slots, [level]]),
+                                 stated=self.base)
             elapsed += raw.solve_s
             x = raw.x
             d = Design(Kp=raw.Kp, Kd=max(raw.Kd, 0.0), wc=raw.wc)
@@ -320,7 +321,7 @@ class MuNLP:
             peak, lower, w_peak = dense_mu_peak(self.problem, self.setup, d)
             missed = peak > gamma * (1.0 + 1e-4) + 1e-9
             if (not missed or used >= N_REFINE or refinements >= max_refinements
-                    or raw.return_status == EFFORT_INFEASIBLE):
+                    or raw.return_status == PROVEN_INFEASIBLE):
                 break
             # a peak between samples: put its frequency into a free slot and re-solve from here
             slots[used] = w_peak

@@ -51,10 +51,11 @@ from ..loop.responses import LoopSpec
 from ..problem import TuningProblem
 from .damping_rows import add_free_damping
 from .nlp_extension import Extension, ExtensionBuilder
-from .status import EFFORT_INFEASIBLE
+from .stability_rows import add_stability_rows
+from .status import PROVEN_INFEASIBLE
 from .structure import Mode, NLPStructure, RawSolve
 
-__all__ = ["Mode", "NLPStructure", "TuningNLP", "RawSolve", "EFFORT_INFEASIBLE"]
+__all__ = ["Mode", "NLPStructure", "TuningNLP", "RawSolve", "PROVEN_INFEASIBLE"]
 
 class TuningNLP:
     """A built CasADi/IPOPT tuning problem that re-solves with new parameters.
@@ -128,6 +129,7 @@ class TuningNLP:
             b.current = goal
             goal.rows(b)
         b.current = None
+        add_stability_rows(b)
         if problem.requirements.soft:  # systune's form: the worst normalised soft goal, hard goals as rows
             f = b.soft_bound()
         b.layout()
@@ -324,20 +326,22 @@ class TuningNLP:
         return np.concatenate([x, x0])
 
     def solve(self, x0: np.ndarray, problem: TuningProblem, samples: Samples | None = None,
-              extra_p: np.ndarray | None = None) -> RawSolve:
+              extra_p: np.ndarray | None = None, stated: TuningProblem | None = None) -> RawSolve:
         """Solve from ``x0`` with the parameters and bounds of ``problem`` (no rebuild).
 
         ``x0`` includes the extension's variables (:meth:`start`); ``samples`` places the
         movable samples and ``extra_p`` holds the values of the extension's parameters
         (see :meth:`parameters`). The levels are used as given: pass
-        :func:`seaopt.tuning.solve.backed_off` of the stated problem.
+        :func:`seaopt.tuning.solve.backed_off` of the stated problem, and the stated one as
+        ``stated``: the certificates decide on its levels (a backed-off level can step past
+        the limit a proof compares with; default: ``problem``).
         """
         t0 = time.perf_counter()
         lbx, ubx = self.bounds(problem)
         x0 = np.clip(x0, lbx, ubx)
-        reason = self.certificate(problem)
+        reason = self.certificate(problem if stated is None else stated)
         if reason is not None:
-            return self._raw(x0, math.nan, EFFORT_INFEASIBLE, False, 0, time.perf_counter() - t0, math.inf,
+            return self._raw(x0, math.nan, PROVEN_INFEASIBLE, False, 0, time.perf_counter() - t0, math.inf,
                              {}, reason)
         p = self.parameters(problem, samples, extra_p)
         lbg = self.constraint_bounds(problem)[0]

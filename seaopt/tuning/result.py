@@ -179,6 +179,7 @@ def _binding(raw: RawSolve, ev: Evaluation) -> tuple[Binding, ...]:
 def result_of(
     problem: Any, mode: str, raw: RawSolve, ev: Evaluation, info: SolverInfo, guess: GridGuess, *,
     from_solve: bool = True, starts_tried: int = 1, locally_infeasible: bool = False,
+    time_limit_s: float | None = None,
 ) -> TuneResult:
     """Seaopt's verdict (status and message) on a design, with its evaluation and the solver's record.
 
@@ -186,7 +187,7 @@ def result_of(
     design evaluated during the run (a start point or another solve), returned because the
     solves did not end at a verified optimum. ``locally_infeasible``: some solve of the run
     ended in IPOPT's local infeasibility (evidence, with no design evaluated feasible, for
-    "infeasible").
+    "infeasible"). ``time_limit_s``: the run stopped at this time budget [s] (``None``: it did not).
     """
     dp = ev.design_point
     sampled = {"bandwidth": (raw.omega_b, dp.bandwidth), "w0db": (raw.omega_0, dp.w0db)}
@@ -198,6 +199,8 @@ def result_of(
     searched = locally_infeasible or not guess.feasible
     outcome = "infeasible" if searched and not ev.feasible and info.outcome != "solved" else info.outcome
     status, message = _verdict(raw, ev, outcome, max_err, from_solve, agrees, starts_tried)
+    if time_limit_s is not None and status != OPTIMAL and raw.certificate is None:
+        status, message = _out_of_time(ev, agrees, time_limit_s)
     ev = dataclasses.replace(ev, kd_source="damping-rule fit" if mode == "rule" else "decision variable")
     return TuneResult(
         problem=problem.name, mode=mode, status=status, message=message, design=ev.design,
@@ -206,6 +209,16 @@ def result_of(
         binding=_binding(raw, ev) if from_solve else (), proven=raw.certificate is not None,
         starts_tried=starts_tried,
     )
+
+
+def _out_of_time(ev: Evaluation, agrees: bool, limit: float) -> tuple[Status, str]:
+    """The verdict of a run its time budget stopped: what it found, never "infeasible"."""
+    why = (f"the time limit of {limit:g} s was reached (raise it with tune(time_limit_s=...) or "
+           "`seaopt tune --time-limit`)")
+    if ev.feasible and agrees:
+        return FEASIBLE, why + "; the design returned meets every requirement exactly (not proven optimal)"
+    return SOLVER_FAILURE, (why + " before any design met every requirement; violated: "
+                            + ", ".join(ev.violated))
 
 
 def _verdict(raw: RawSolve, ev: Evaluation, outcome: str, max_err: float, from_solve: bool, agrees: bool,
@@ -234,5 +247,9 @@ def _verdict(raw: RawSolve, ev: Evaluation, outcome: str, max_err: float, from_s
         disagree = sorted({c.metric for c in ev.check.disagreements})
         return CHECK_FAILED, "python-control disagrees on: " + ", ".join(disagree)
     if max_err > AGREEMENT_RTOL:
-        return CHECK_FAILED, f"sampled and exact values differ by {max_err:.2g} (relative)"
+        # the design is verified; only the NLP's picture of the objective's crossings was wrong (a
+        # dip of |H_ry| or |H_qly| through its level between band samples), so optimality is not shown
+        return FEASIBLE, (f"the design meets every requirement exactly and python-control agrees, but the "
+                          f"NLP's first crossings differ from the exact ones by {max_err:.2g} (relative; a "
+                          "dip between its band samples): not proven optimal")
     return OPTIMAL, "IPOPT converged; every requirement holds exactly in every scenario"

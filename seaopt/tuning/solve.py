@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -26,16 +27,19 @@ from ..loop.controller import Design
 from ..loop.damping import DampingFit, kd_for_damping
 from ..loop.metrics import scenario_metrics
 from ..problem import Grid, TuningProblem
+from ..problem.budgets import TIME_LIMIT, TIME_LIMIT_DEFAULT
 from .exchange import refined
 from .guess import GridPoint, grid_guess
 from .nlp import Mode, NLPStructure, RawSolve, TuningNLP
 from .result import SolverInfo, TuneResult, result_of
 from .status import IPOPT_STATUS
 
-__all__ = ["Tuner", "tune", "backed_off", "CheckedSolve", "RESTARTS"]
+__all__ = ["Tuner", "tune", "backed_off", "CheckedSolve", "RESTARTS", "TIME_LIMIT_S"]
 
 #: further grid points IPOPT restarts from when the first start ends without a verified optimum
 RESTARTS = 4
+#: default wall-time budget of one ``tune`` [s] (:data:`seaopt.problem.budgets.TIME_LIMIT`)
+TIME_LIMIT_S = TIME_LIMIT_DEFAULT
 
 
 def soft_start(problem: TuningProblem, design: Design, scenarios: tuple[Any, ...]) -> float:
@@ -101,6 +105,8 @@ class Tuner:
         In mode ``"free"``: least damping ``>= zeta`` or ``= zeta``.
     ipopt_options : dict, optional
         Extra IPOPT options.
+    time_limit_s : float
+        Wall-time budget of each :meth:`tune` [s] (also IPOPT's ``max_wall_time`` per solve).
 
     Attributes
     ----------
@@ -109,15 +115,20 @@ class Tuner:
     """
 
     def __init__(
-        self, mode: Mode = "rule", damping: str = "at_least", ipopt_options: dict[str, Any] | None = None
+        self, mode: Mode = "rule", damping: str = "at_least", ipopt_options: dict[str, Any] | None = None,
+        time_limit_s: float = TIME_LIMIT_S,
     ) -> None:
         if mode not in ("rule", "free"):
             raise ValueError(f"mode must be 'rule' or 'free', got {mode!r}")
         if damping not in ("at_least", "equal"):
             raise ValueError(f"damping must be 'at_least' or 'equal', got {damping!r}")
+        if not (isinstance(time_limit_s, int | float) and TIME_LIMIT.lo <= time_limit_s <= TIME_LIMIT.hi):
+            raise ValueError(f"time_limit_s must be in [{TIME_LIMIT.lo:g}, {TIME_LIMIT.hi:g}] s, "
+                             f"got {time_limit_s!r}")
         self.mode: Mode = mode
         self.damping = damping
-        self.ipopt_options = dict(ipopt_options or {})
+        self.time_limit_s = float(time_limit_s)
+        self.ipopt_options = {"max_wall_time": self.time_limit_s, **dict(ipopt_options or {})}
         self.builds = 0
         self._nlps: dict[Any, TuningNLP] = {}
         self._fits: dict[Any, DampingFit] = {}
@@ -161,19 +172,20 @@ class Tuner:
 
     def solve_checked(
         self, nlp: TuningNLP, problem: TuningProblem, starts: list[np.ndarray], *, max_exchanges: int = 4,
-        samples: Samples | None = None,
+        samples: Samples | None = None, deadline: float = math.inf,
     ) -> CheckedSolve:
         """Solve ``problem`` on the built ``nlp`` from each of ``starts``, then exchange samples.
 
         The best solve is checked with the exact metrics; where they find a peak or dip
         between the NLP's samples (:func:`seaopt.tuning.exchange.refined`), samples move there
         (a parameter change, no rebuild) and the NLP re-solves from the last solution, up to
-        ``max_exchanges`` times. No python-control cross-check (see :meth:`tune`).
+        ``max_exchanges`` times, while :func:`time.perf_counter` is before ``deadline``. No
+        python-control cross-check (see :meth:`tune`).
         """
         backed = backed_off(problem)
         solves: list[RawSolve] = []
         for exchanges in range(max_exchanges + 1):  # noqa: B007 - reported after the loop
-            step = [nlp.solve(x0, backed, samples) for x0 in starts]
+            step = [nlp.solve(x0, backed, samples, stated=problem) for x0 in starts]
             solves += step
             evals = [evaluate(problem, Design(Kp=r.Kp, Kd=max(r.Kd, 0.0), wc=r.wc), check=False)
                      for r in step]
@@ -181,7 +193,7 @@ class Tuner:
             raw, ev = step[best], evals[best]
             solved = IPOPT_STATUS.get(raw.return_status) == "solved"
             moved = refined(nlp, problem, raw, ev, samples) if solved else None
-            if moved is None:
+            if moved is None or time.perf_counter() >= deadline:
                 break
             samples, starts = moved, [raw.x]
         return CheckedSolve(raw=raw, evaluation=ev, solves=tuple(solves), samples=samples,
@@ -201,8 +213,8 @@ class Tuner:
         if not isinstance(problem, TuningProblem):
             raise TypeError(f"`problem` must be a TuningProblem (see seaopt.load_problem), "
                             f"got {type(problem).__name__}")
+        run = _Run(deadline=time.perf_counter() + self.time_limit_s)
         guess = grid_guess(problem, self.kd_of(problem), guess_shape, k=starts + restarts)
-        run = _Run()
         raw, ev = self._attempt(problem, list(guess.starts[:starts]), max_refinements, run)
         tried, from_solve = starts, True
         if not _verified(raw, ev) and raw.certificate is None:
@@ -214,6 +226,8 @@ class Tuner:
             points.sort(key=lambda p: not at[p].feasible)
             budget = restarts if any(at[p].feasible for p in points) else min(restarts, 2)
             for point in points[:budget]:
+                if run.out_of_time():
+                    break
                 raw2, ev2 = self._attempt(problem, [point], max_refinements, run)
                 tried += 1
                 if _verified(raw2, ev2) or _pick([ev, ev2]) == 1:
@@ -238,7 +252,8 @@ class Tuner:
             rebuilt=run.rebuilt,
         )
         return result_of(problem, self.mode, raw, ev, info, guess, from_solve=from_solve, starts_tried=tried,
-                         locally_infeasible=run.locally_infeasible)
+                         locally_infeasible=run.locally_infeasible,
+                         time_limit_s=self.time_limit_s if run.out_of_time() else None)
 
     def _attempt(self, problem: TuningProblem, points: list[GridPoint], max_refinements: int,
                  run: _Run) -> tuple[RawSolve, Evaluation]:
@@ -249,7 +264,7 @@ class Tuner:
             run.rebuilt |= built
             run.build_s += nlp.build_s if built else 0.0
             solved = self.solve_checked(nlp, work, [self.start(nlp, work, p) for p in points],
-                                        max_exchanges=max_refinements - refinements)
+                                        max_exchanges=max_refinements - refinements, deadline=run.deadline)
             run.raws += solved.solves
             run.evaluations.append(solved.evaluation)
             run.locally_infeasible |= any(IPOPT_STATUS.get(r.return_status) == "infeasible"
@@ -257,7 +272,7 @@ class Tuner:
             refinements += solved.exchanges
             raw, ev = solved.raw, solved.evaluation
             if (IPOPT_STATUS.get(raw.return_status) != "solved" or ev.feasible
-                    or refinements >= max_refinements):
+                    or refinements >= max_refinements or run.out_of_time()):
                 break
             # nothing left to move, still infeasible: refine the whole grid (a new structure, one
             # more build)
@@ -279,6 +294,11 @@ class _Run:
     refinements: int = 0
     rebuilt: bool = False
     locally_infeasible: bool = False  # some solve ended in IPOPT's local infeasibility
+    deadline: float = math.inf  # time.perf_counter() at which no further solve starts
+
+    def out_of_time(self) -> bool:
+        """Whether the time budget is spent."""
+        return time.perf_counter() >= self.deadline
 
 
 def _verified(raw: RawSolve, ev: Evaluation) -> bool:
@@ -308,6 +328,7 @@ def tune(
     check: bool = True,
     restarts: int = RESTARTS,
     ipopt_options: dict[str, Any] | None = None,
+    time_limit_s: float = TIME_LIMIT_S,
 ) -> TuneResult:
     """Tune the PD + DOB controller of ``problem`` (``docs/formulation.md`` section 5).
 
@@ -332,12 +353,16 @@ def tune(
         Further grid points to restart from when the first solve ends without a verified optimum.
     ipopt_options : dict, optional
         Extra IPOPT options.
+    time_limit_s : float
+        Wall-time budget [s] (default :data:`TIME_LIMIT_S`): no solve starts after it and IPOPT
+        stops at it; the result then says so (``"feasible"`` with the best exactly feasible
+        design found, else ``"solver_failure"``).
 
     Returns
     -------
     TuneResult
         Never ``"optimal"`` for a design the exact check or the cross-check rejects.
     """
-    return Tuner(mode=mode, damping=damping, ipopt_options=ipopt_options).tune(
+    return Tuner(mode=mode, damping=damping, ipopt_options=ipopt_options, time_limit_s=time_limit_s).tune(
         problem, guess_shape=guess_shape, starts=starts, max_refinements=max_refinements, check=check,
         restarts=restarts)

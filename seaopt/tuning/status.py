@@ -10,14 +10,15 @@ from __future__ import annotations
 from typing import Literal
 
 __all__ = ["Status", "OPTIMAL", "FEASIBLE", "INFEASIBLE", "SOLVER_FAILURE", "CHECK_FAILED", "STATUSES",
-           "IPOPT_STATUS", "EFFORT_INFEASIBLE", "outcome"]
+           "IPOPT_STATUS", "PROVEN_INFEASIBLE", "outcome"]
 
 Status = Literal["optimal", "feasible", "infeasible", "solver_failure", "check_failed"]
 
 #: IPOPT converged, every goal holds exactly in every scenario, python-control agrees
 OPTIMAL: Status = "optimal"
-#: a design that meets every goal exactly, python-control agreeing, but is not a converged optimum
-#: (the solver failed or converged elsewhere; the best exactly feasible design evaluated is returned)
+#: a design that meets every goal exactly, python-control agreeing, but not shown optimal: the solver
+#: failed or converged elsewhere (the best exactly feasible design evaluated is returned), or its
+#: picture of the objective's crossings was wrong
 FEASIBLE: Status = "feasible"
 #: no design meets the goals: proven by an exact bound (``TuneResult.proven``), or none was found
 #: from any start (the message gives the evidence: starts tried, least-violating design)
@@ -29,14 +30,14 @@ CHECK_FAILED: Status = "check_failed"
 STATUSES: tuple[Status, ...] = (OPTIMAL, FEASIBLE, INFEASIBLE, SOLVER_FAILURE, CHECK_FAILED)
 
 #: return status of a solve that an exact bound shows infeasible before IPOPT runs
-EFFORT_INFEASIBLE = "Effort_Bound_Infeasible"
+PROVEN_INFEASIBLE = "Exact_Bound_Infeasible"
 
 #: IPOPT return_status -> normalised solver outcome (cvxpy's IPOPT.STATUS_MAP in spirit)
 IPOPT_STATUS: dict[str, str] = {
     "Solve_Succeeded": "solved",
     "Solved_To_Acceptable_Level": "inaccurate",  # never plain success
     "Infeasible_Problem_Detected": "infeasible",
-    EFFORT_INFEASIBLE: "infeasible",  # seaopt's exact effort bound, before IPOPT runs
+    PROVEN_INFEASIBLE: "infeasible",  # a goal's exact certificate, before IPOPT runs
     "Search_Direction_Becomes_Too_Small": "failure",
     "Diverging_Iterates": "failure",
     "User_Requested_Stop": "failure",
@@ -45,6 +46,7 @@ IPOPT_STATUS: dict[str, str] = {
     "Restoration_Failed": "failure",
     "Error_In_Step_Computation": "failure",
     "Maximum_CpuTime_Exceeded": "failure",
+    "Maximum_WallTime_Exceeded": "failure",  # the tune's time budget (``time_limit_s``)
     "Not_Enough_Degrees_Of_Freedom": "failure",
     "Invalid_Problem_Definition": "failure",
     "Invalid_Option": "failure",
