@@ -11,7 +11,10 @@
   (any LTI controller), :mod:`~seaopt.robust.mu_nlp` (mu in the tuning NLP),
   :mod:`~seaopt.robust.mu_study` (the study over several designs);
 - mu-synthesis: :mod:`~seaopt.robust.dk` (D-K iteration), :mod:`~seaopt.robust.dk_scaling` (its D step),
-  :mod:`~seaopt.robust.dk_plant` (the SEA's problem), :mod:`~seaopt.robust.dk_study` (design and checks).
+  :mod:`~seaopt.robust.dk_plant` (the SEA's problem), :mod:`~seaopt.robust.dk_study` (design and checks);
+- model error: :mod:`~seaopt.robust.variants` (plants the DOB does not know: perturbed lumped
+  parameters, the three-body gear, boxes of them; exact checks on them) and
+  :mod:`~seaopt.robust.worst_case` (the worst point of a box per goal, Monte-Carlo validation).
 
 The modules return data; figures of it are in :mod:`seaopt.plots`, which this package never imports.
 """
