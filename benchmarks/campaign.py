@@ -27,7 +27,6 @@ import sys
 import time
 import warnings
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
 from contextlib import nullcontext
 from pathlib import Path
 from typing import Any
@@ -120,10 +119,12 @@ def main(argv: list[str] | None = None) -> int:
     records = [r for r in recorded(args.out, args.family) if r["seed"] not in new] if args.merge else []
     text = ""
     task = functools.partial(one, family=args.family, code=machine()["seaopt_git"])
+    # multiprocessing.Pool, not ProcessPoolExecutor: the executor's max_tasks_per_child hung on
+    # Python 3.11 once its first workers retired (no replacements were started)
     spawn = multiprocessing.get_context("spawn")
-    with (ProcessPoolExecutor(max_workers=args.jobs, mp_context=spawn, max_tasks_per_child=TASKS_PER_WORKER)
-          if args.jobs > 1 else nullcontext()) as pool:
-        results = pool.map(task, seeds) if pool is not None else map(task, seeds)
+    with (spawn.Pool(processes=args.jobs, maxtasksperchild=TASKS_PER_WORKER) if args.jobs > 1
+          else nullcontext()) as pool:
+        results = pool.imap(task, seeds) if pool is not None else map(task, seeds)
         for k, rec in enumerate(results, start=1):
             records.append(rec)
             if k % 50 == 0 or k == len(seeds):
