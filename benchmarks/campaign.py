@@ -94,6 +94,12 @@ def write(records: list[dict[str, Any]], args: argparse.Namespace, out: Path, el
             f"Median {summary['median_s'] or 0:.2f} s per problem, {summary['over_60_s']} over 60 s, "
             f"slowest {summary['max_s'] or 0:.0f} s (time limit {TIME_LIMIT_S:g} s per tune); this run's "
             f"wall time {elapsed:.0f} s with {args.jobs} worker process(es). Code: {codes}.", ""]
+    by_code = sorted({r.get("code", "?") for r in records})
+    if len(by_code) > 1:  # merged runs: the counts of each code apart
+        statuses = sorted(counts)
+        tally = Counter((r.get("code", "?"), r["status"]) for r in records)
+        table = [[c, *(tally[(c, st)] for st in statuses)] for c in by_code]
+        text += ["By code:", "", md_table(["code", *statuses], table), ""]
     text += [f"- seed {r['seed']}: {r['status']}: {'; '.join(r['broken'])}" for r in broken[:20]]
     (out / "campaign.md").write_text("\n".join(text) + "\n")
     return "\n".join(text)
