@@ -1,9 +1,10 @@
 """The paper problem under each goal: status, binding goals, design and what a verified design costs.
 
-For every ``problems/paper*.toml`` the problem is tuned twice with one :class:`seaopt.Tuner`: the
-first call builds the NLP (its build time is reported), the second re-solves the built NLP with the
-same parameters, so its times are what a user pays per design once the problem is built: IPOPT's
-share, and the whole ``tune`` (gridded guess, IPOPT, exact check, python-control cross-check).
+For every ``problems/paper*.toml`` without a parameter box (``benchmarks/robust.py`` has those)
+the problem is tuned twice with one :class:`seaopt.Tuner`: the first call builds the NLP (its
+build time is reported), the second re-solves the built NLP with the same parameters, so its
+times are what a user pays per design once the problem is built: IPOPT's share, and the whole
+``tune`` (gridded guess, IPOPT, exact check, python-control cross-check).
 Writes ``goals.json`` and ``goals.md`` to ``--out``. Not a timed test.
 
     python benchmarks/goals.py             # every paper*.toml, 3 warm repeats
@@ -31,6 +32,12 @@ def _goals(problem: Any) -> str:
     hard = [g.key for g in problem.requirements if not g.soft]
     soft = [g.key for g in problem.requirements if g.soft]
     return ", ".join(hard) + (f"; soft: {', '.join(soft)}" if soft else "")
+
+
+def goal_problems() -> list[Path]:
+    """``problems/paper*.toml`` without a parameter box (those are benchmarks/robust.py's)."""
+    return [p for p in sorted((ROOT / "problems").glob("paper*.toml"))
+            if load_problem(p).uncertainty.box is None]
 
 
 def bench(path: Path, repeats: int) -> dict[str, Any]:
@@ -84,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error("--repeats must be at least 1")
-    files = args.files or sorted((ROOT / "problems").glob("paper*.toml"))
+    files = args.files or goal_problems()
     if args.quick:
         files, args.repeats = [ROOT / "problems" / "paper.toml", ROOT / "problems" / "paper_disk.toml"], 1
     rows = []

@@ -21,6 +21,7 @@ A value agrees when ``|seaopt - control| <= rtol * max(|seaopt|, |control|) + at
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -36,7 +37,7 @@ from .loop.responses import LoopSpec
 from .loop.sampled import expected_origin_poles, split_origin
 from .loop.systems import closed_loop_poles, map_response_function
 
-__all__ = ["Comparison", "CrossCheck", "cross_check", "TOLERANCES"]
+__all__ = ["Comparison", "CrossCheck", "cross_check", "merged", "TOLERANCES"]
 
 #: core quantity -> (rtol, atol) of agreement between the two routes
 TOLERANCES: dict[str, tuple[float, float]] = {
@@ -149,3 +150,11 @@ def cross_check(
         (c.discrepancy / c.tolerance if c.tolerance > 0 else (0.0 if c.agrees else math.inf)) for c in comps
     )
     return CrossCheck(agrees=all(c.agrees for c in comps), max_discrepancy=ratio, comparisons=tuple(comps))
+
+
+def merged(checks: list[tuple[str, CrossCheck]]) -> CrossCheck:
+    """One verdict of several cross-checks; a non-empty label prefixes its comparisons' metrics."""
+    comps = tuple(dataclasses.replace(c, metric=f"{label}: {c.metric}") if label else c
+                  for label, check in checks for c in check.comparisons)
+    return CrossCheck(agrees=all(check.agrees for _, check in checks),
+                      max_discrepancy=max(check.max_discrepancy for _, check in checks), comparisons=comps)

@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from .check import CrossCheck, cross_check
+from .check import CrossCheck, cross_check, merged
 from .errors import ValidationError
 from .goals.base import Goal, Sense
 from .goals.context import Scenario
@@ -18,11 +18,16 @@ from .goals.requirements import Requirements
 from .loop.controller import Design
 from .loop.damping import fit_damping_rule, kd_for_damping
 from .loop.metrics import MetricGrid, ScenarioMetrics, scenario_metrics
+from .loop.responses import LoopSpec
 from .problem import TuningProblem
 
 __all__ = [
     "RequirementCheck",
+    "PlantMetrics",
     "Evaluation",
+    "plant_scenarios",
+    "plant_checks",
+    "cross_check_plants",
     "evaluate",
     "check_requirements",
     "check_goal",
@@ -104,6 +109,50 @@ def check_requirements(
 
 
 @dataclass(frozen=True)
+class PlantMetrics:
+    """Exact metrics of a design on one plant variant, one per load of the problem.
+
+    Attributes
+    ----------
+    label : str
+        The variant's label (:class:`~seaopt.loop.variants.PlantVariant`).
+    scenarios : tuple of ScenarioMetrics
+        One per load, in the problem's order.
+    """
+
+    label: str
+    scenarios: tuple[ScenarioMetrics, ...]
+
+
+def plant_scenarios(problem: TuningProblem, spec: LoopSpec, design: Design,
+                    grid: MetricGrid | None = None) -> tuple[Scenario, ...]:
+    """``design`` on the loop ``spec`` at every load of ``problem``, with its exact metrics."""
+    weight = problem.objective.weight
+    return tuple(Scenario(spec, design, ld, scenario_metrics(spec, design, ld, weight, grid))
+                 for ld in problem.loads)
+
+
+def plant_checks(problem: TuningProblem, spec: LoopSpec, design: Design,
+                 metrics: tuple[ScenarioMetrics, ...]) -> tuple[RequirementCheck, ...]:
+    """Every goal (and stability) of ``problem`` on one plant's loop ``spec``, from its metrics per load."""
+    scenarios = tuple(Scenario(spec, design, ld, m) for ld, m in zip(problem.loads, metrics, strict=True))
+    return check_requirements(problem.requirements, scenarios)
+
+
+def cross_check_plants(problem: TuningProblem, design: Design, scenarios: tuple[ScenarioMetrics, ...],
+                       variants: tuple[PlantMetrics, ...] = ()) -> CrossCheck:
+    """python-control's route on the nominal plant and on every variant, as one verdict.
+
+    A variant's comparisons name it: ``"<label>: <metric>"``.
+    """
+    goals = problem.requirements.goals
+    checks = [("", cross_check(problem.spec(), design, problem.loads, scenarios, goals))]
+    for spec, plant in zip(problem.variant_specs(), variants, strict=True):
+        checks.append((plant.label, cross_check(spec, design, problem.loads, plant.scenarios, goals)))
+    return merged(checks)
+
+
+@dataclass(frozen=True)
 class Evaluation:
     """A design evaluated on a problem with the exact metrics.
 
@@ -125,6 +174,10 @@ class Evaluation:
         Every active requirement and stability.
     check : CrossCheck or None
         The python-control cross-check of every scenario's metrics (``None`` if not run).
+    variants : tuple of PlantMetrics
+        The metrics on each plant variant of ``problem.uncertainty`` (the requirements hold over
+        the nominal scenarios and these; ``per_scenario`` lists the nominal loads first, then each
+        variant's).
     """
 
     problem: str
@@ -135,6 +188,7 @@ class Evaluation:
     objective: float
     requirements: tuple[RequirementCheck, ...]
     check: CrossCheck | None = None
+    variants: tuple[PlantMetrics, ...] = ()
 
     @property
     def feasible(self) -> bool:
@@ -166,6 +220,8 @@ class Evaluation:
             "objective": json_number(self.objective),
             "feasible": self.feasible,
             "scenarios": [scenario_dict(m) for m in self.scenarios],
+            "variants": [{"label": v.label, "scenarios": [scenario_dict(m) for m in v.scenarios]}
+                         for v in self.variants],
             "requirements": [requirement_dict(r) for r in self.requirements],
             "check": None if self.check is None else check_dict(self.check),
         }
@@ -329,14 +385,16 @@ def evaluate(
         design = Design(Kp=Kp, Kd=Kd, wc=wc)
     elif not isinstance(design, Design):
         raise TypeError(f"`design` must be a Design, got {type(design).__name__}")
-    spec = problem.spec()
-    weight = problem.objective.weight
-    metrics = tuple(scenario_metrics(spec, design, ld, weight, grid) for ld in problem.loads)
+    nominal = plant_scenarios(problem, problem.spec(), design, grid)
+    metrics = tuple(s.metrics for s in nominal)
     design_load = problem.objective.design_load
     point = next((m for m, ld in zip(metrics, problem.loads, strict=True) if ld == design_load), None)
     if point is None:
-        point = scenario_metrics(spec, design, design_load, weight, grid)
-    scenarios = tuple(Scenario(spec, design, ld, m) for ld, m in zip(problem.loads, metrics, strict=True))
+        point = scenario_metrics(problem.spec(), design, design_load, problem.objective.weight, grid)
+    others = [plant_scenarios(problem, spec, design, grid) for spec in problem.variant_specs()]
+    variants = tuple(PlantMetrics(v.label, tuple(s.metrics for s in sc))
+                     for v, sc in zip(problem.uncertainty.variants, others, strict=True))
+    scenarios = nominal + tuple(s for sc in others for s in sc)
     return Evaluation(
         problem=problem.name,
         design=design,
@@ -345,6 +403,6 @@ def evaluate(
         design_point=point,
         objective=point.objective,
         requirements=check_requirements(problem.requirements, scenarios),
-        check=(cross_check(spec, design, problem.loads, metrics, problem.requirements.goals)
-               if check else None),
+        check=cross_check_plants(problem, design, metrics, variants) if check else None,
+        variants=variants,
     )

@@ -481,6 +481,12 @@ ISSUE_FILES = [
      "line 23, column 20: not valid TOML: Cannot overwrite a value (in `controller.damping_ratio`)"),
     ("[grid]", "[bounds]", "Cannot declare ('bounds',) twice (in [bounds])"),
     ("d_l = 0.0", "d_l = -1e-300", "`loads.d_l` must be >= 0 (in [0, 1e4] N m s/rad)"),
+    ("points = 200", "points = 200\n\n[uncertainty]\nrelative = { k_b = 1.5, I_m = 0.2 }",
+     "line 47: `uncertainty.relative.k_b` must be in [0, 1), got 1.5"),
+    ("points = 200", "points = 200\n\n[uncertainty]\nrelative = { d_m = 0.1 }\nabsolute = { d_m = [1, 3] }",
+     "line 47: `uncertainty.relative.d_m` and `uncertainty.absolute.d_m`: give a field's range either"),
+    ("points = 200", 'points = 200\n\n[[uncertainty.variant]]\nmodel = "three_body"',
+     "`uncertainty.variant[0].I_g` is required with model = 'three_body' (gear inertia in (0, I_m)"),
 ]
 
 

@@ -24,6 +24,7 @@ OUTPUTS = {
     "cli": ("cli.md", "cli.json"),
     "campaign": ("campaign.md", "campaign.json"),
     "goals": ("goals.md", "goals.json"),
+    "robust": ("robust.md", "robust.json"),
 }
 
 
@@ -61,6 +62,11 @@ def test_quick_run(name, load, tmp_path, capsys):
     if name == "goals":
         assert [r["status"] for r in data["problems"]] == ["optimal", "optimal"]
         assert "disk_margin_min" in data["problems"][1]["binding"]
+    if name == "robust":
+        assert data["three_body"]["three_body"]["status"] == "optimal" and data["three_body"]["price"] > 0.0
+        assert data["uncertain"]["status"] == "robust" and data["uncertain"]["met"] == 20
+        labels = [r["label"] for r in data["comparison"]]
+        assert labels[-2:] == ["seaopt three-body", "seaopt box-robust"]
     if name == "scaling":
         assert [s["kind"] for s in data["sweeps"]] == ["points", "loads"]
     if name == "sweep":

@@ -431,3 +431,38 @@ def test_mu_writes_summary_json_and_figures(tmp_path):
     # stage lines with elapsed times, the D-K iterations among them
     assert "D-K mu-synthesis" in err and "] mu figures ..." in err
     assert re.search(r"D-K iteration \d+(/\d+)?: gamma", err)  # a line per iteration, numbered either way
+
+
+def _small_box_file(tmp_path: Path, samples: int = 40) -> Path:
+    text = PAPER.read_text().replace('name = "paper"', 'name = "paper_box"')
+    text += f'\n[uncertainty]\nrelative = {{ k_b = 0.2, I_m = 0.2 }}\nsamples = {samples}\nseed = 3\n'
+    path = tmp_path / "box.toml"
+    path.write_text(text)
+    return path
+
+
+def test_tune_with_a_box_runs_the_worst_case_loop(tmp_path):
+    """`[uncertainty]` with a box: rounds, the worst point per goal, Monte-Carlo; JSON and figure."""
+    path = _small_box_file(tmp_path)
+    rc, out, err = _run(["tune", str(path), "--json", "--plot", str(tmp_path / "figs")])
+    assert rc == 0, err
+    robust = json.loads(out)["robust"]
+    assert robust["status"] == "robust"
+    assert robust["rounds"][0]["plants"] == 5  # nominal and the four corners
+    goals = {g["goal"] for g in robust["worst_case"]["goals"]}
+    assert {"phase_margin_deg", "delay_margin_s", "stable"} <= goals
+    assert all(g["normalised"] <= 1.0 for g in robust["worst_case"]["goals"])
+    assert robust["monte_carlo"]["samples"] == 40 and robust["monte_carlo"]["met"] == 40
+    assert (tmp_path / "figs" / "monte_carlo.png").stat().st_size > 10_000
+
+
+def test_tune_text_lists_each_plant_and_the_worst_case(tmp_path):
+    path = PAPER.parent / "paper_threebody.toml"
+    rc, out, _ = _run(["tune", str(path)])
+    assert rc == 0
+    assert "per plant, worst over the loads:" in out and "three-body (I_g = 0.07885)" in out
+    # every requirement names the plant and load of its worst value
+    assert "worst at" in out and re.search(r"three-body \(I_g = 0.07885\), I_l = [0-9.]+", out)
+    rc, out, _ = _run(["tune", str(_small_box_file(tmp_path, 10))])
+    assert rc == 0
+    assert "robust tune over the box: ROBUST" in out and "worst point of the box per hard goal" in out

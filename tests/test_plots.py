@@ -162,3 +162,18 @@ def test_damping_rule_figure(tmp_path, tuned):
     assert len(top.get_lines()) == 2  # exact and fit
     assert "fit error" in top.get_title()
     assert _is_png(plots.save(fig, tmp_path / "damping.png"))
+
+
+def test_monte_carlo_histogram_has_a_panel_per_varying_goal(problem, tmp_path):
+    from seaopt.loop.variants import ParameterBox
+    from seaopt.robust.worst_case import monte_carlo
+
+    box = ParameterBox.relative(problem.plant, {"k_b": 0.2, "I_m": 0.2})
+    mc = monte_carlo(problem, PREVIOUS_DESIGN, box, n=30)
+    fig = plots.monte_carlo_histogram(mc, "previous design")
+    titles = [ax.get_title() for ax in fig.axes if ax.axison]
+    varying = [g for g, v in mc.per_goal.items() if g != "stable" and np.ptp(v[np.isfinite(v)]) > 1e-9]
+    assert titles == varying and "delay_margin_s" in titles
+    assert "same in every sample: stable" in fig._suptitle.get_text()
+    path = plots.save(fig, tmp_path / "mc.png")
+    assert _is_png(path)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from seaopt import load_problem
+
 ROOT = Path(__file__).resolve().parent.parent
 INSTALL_AND_RUN = "pip install -e . && seaopt tune problems/paper.toml"
 TEST_COMMAND = 'pip install -e ".[test]" && pytest'
@@ -45,5 +47,14 @@ def test_readme_goal_comparison_is_the_benchmark_result():
     start, end = "<!-- goals benchmark: begin -->\n", "<!-- goals benchmark: end -->"
     block = text[text.index(start) + len(start):text.index(end)]
     assert block == (ROOT / "benchmarks" / "results" / "goals.md").read_text()
-    problems = sorted(p.name for p in (ROOT / "problems").glob("paper*.toml"))
+    problems = sorted(p.name for p in (ROOT / "problems").glob("paper*.toml")
+                      if load_problem(p).uncertainty.box is None)  # a box's problem: benchmarks/robust.py
     assert all(f"`problems/{name}`" in block for name in problems)  # every paper problem is in it
+
+
+def test_readme_quotes_the_robust_benchmark():
+    """Regenerate with ``python benchmarks/robust.py`` and paste ``benchmarks/results/robust.md``."""
+    text = (ROOT / "README.md").read_text()
+    start, end = "<!-- robust benchmark: begin -->\n", "<!-- robust benchmark: end -->"
+    block = text[text.index(start) + len(start):text.index(end)]
+    assert block == (ROOT / "benchmarks" / "results" / "robust.md").read_text()

@@ -142,7 +142,8 @@ def test_sections_are_pluggable(tmp_path, data):
     md = write_report(load_problem(PAPER), tmp_path, messages.append, data=data, sections=(extra,))
     text = md.read_text()
     assert text.rstrip().endswith("appended by a test") and "## Figures" not in text
-    assert [b.__name__ for b in SECTIONS] == ["frequency_section", "time_domain_section", "mu_section"]
+    assert [b.__name__ for b in SECTIONS] == ["frequency_section", "time_domain_section", "mu_section",
+                                             "model_error_section"]
     assert json.loads((tmp_path / "results.json").read_text())["extra"] == {"problem": "paper"}
     assert "extra section ..." in messages
 
@@ -174,3 +175,24 @@ def test_passivity_of_every_controller(written, data):
         p = passivity(c.spec, c.design, data.problem.objective.design_load)
         assert row.startswith(f"| {c.label} |") and ("| yes |" in row) == p.passive
         assert p.passive == (not c.spec.filt.active)  # the report's controllers: PD passive, DOBs not
+
+
+def test_model_error_section(written):
+    """Lumped optimum vs the three-body- and box-robust optima vs the previous H-infinity design."""
+    out, md, _ = written
+    text = md.read_text()
+    assert "# Model error: the three-body plant and a parameter box" in text
+    for name in ("monte_carlo_seaopt.png", "monte_carlo_seaopt_box_robust.png"):
+        assert f"({name})" in text and (out / name).is_file()
+    me = json.loads((out / "results.json").read_text())["model_error"]
+    rows = {r["label"]: r for r in me["rows"]}
+    assert list(rows) == ["previous H-inf", "seaopt", "seaopt robust (loads)", "seaopt three-body",
+                          "seaopt box-robust"]
+    # the lumped optimum loses its margins on the three-body plant; the design tuned with it keeps them
+    assert not rows["seaopt"]["three_body_ok"] and rows["seaopt three-body"]["three_body_ok"]
+    assert rows["seaopt"]["three_body_pm_deg"] < 45.0 <= rows["seaopt three-body"]["three_body_pm_deg"]
+    assert me["robust_status"] == "robust"
+    assert rows["seaopt box-robust"]["monte_carlo_fraction"] == 1.0
+    assert all(v <= 1.0 for v in rows["seaopt box-robust"]["box_worst"].values())
+    # robustness costs objective
+    assert rows["seaopt three-body"]["objective"] > rows["seaopt"]["objective"]

@@ -69,10 +69,19 @@ def run_tune(args: argparse.Namespace, progress: Progress) -> int:
     if args.plot is not None:
         check_writable(args.plot)
     tuner = Tuner(mode=args.mode, time_limit_s=args.time_limit)
-    # Tuner.tune runs its stages in one call: name them here, report how it ended after
-    progress(f"tune {problem.name} ({args.mode} mode): grid guess, IPOPT solve, exact check, "
-             "python-control cross-check ...")
-    result = tuner.tune(problem)
+    robust = None
+    if problem.uncertainty.box is not None:
+        from ..robust.robust_tune import robust_tune
+
+        progress(f"robust tune of {problem.name} over its parameter box ({args.mode} mode): rounds of "
+                 "tune, worst-case search, added worst points; then a Monte-Carlo validation ...")
+        robust = robust_tune(problem, tuner=tuner, progress=progress)
+        result = robust.result
+    else:
+        # Tuner.tune runs its stages in one call: name them here, report how it ended after
+        progress(f"tune {problem.name} ({args.mode} mode): grid guess, IPOPT solve, exact check, "
+                 "python-control cross-check ...")
+        result = tuner.tune(problem)
     info = result.solver
     progress(f"  {result.status}: {info.iterations} IPOPT iterations in {info.solves} solve(s), "
              f"build {info.build_s:.2f} s, solve {info.solve_s:.2f} s")
@@ -86,9 +95,17 @@ def run_tune(args: argparse.Namespace, progress: Progress) -> int:
         data["comparison"] = {label: {"design": ev.design.as_dict(), "objective": ev.objective,
                                       "feasible": ev.feasible, "violated": list(ev.violated)}
                               for label, ev in rows}
+        if robust is not None:
+            from ..report.robust_text import robust_dict
+
+            data["robust"] = robust_dict(robust)
         print(json.dumps(data, indent=2, allow_nan=False))
     else:
         print(tune_text(result, rows))
+        if robust is not None:
+            from ..report.robust_text import robust_text
+
+            print("\n" + robust_text(robust))
     if args.plot is not None:
         from .. import plots
 
@@ -101,7 +118,11 @@ def run_tune(args: argparse.Namespace, progress: Progress) -> int:
                                                                          problem.loads)]
         for name, figure in plots.goal_figures(views):
             progress.done(f"saved {plots.save(figure, Path(args.plot) / f'{name}.png')}")
-    return EXIT_OK if result.success else EXIT_FAILED
+        if robust is not None and robust.monte_carlo is not None:
+            fig = plots.monte_carlo_histogram(robust.monte_carlo, f"{problem.name}: {robust.status}")
+            progress.done(f"saved {plots.save(fig, Path(args.plot) / 'monte_carlo.png')}")
+    ok = result.success and (robust is None or robust.status == "robust")
+    return EXIT_OK if ok else EXIT_FAILED
 
 
 @contextlib.contextmanager

@@ -30,7 +30,8 @@ from ..loop.model import Load
 from ..loop.responses import LoopSpec, dc_value, response_function
 from ..loop.sampled import db
 from .base import Goal, Sense
-from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
+from .batch import GuessBatch
+from .context import ExchangeContext, RowBuilder, Scenario
 from .control import ControlScenario
 from .sampling import BAND_MARGIN, moved
 from .view import Curve, GoalView, Points, load_label
@@ -110,13 +111,15 @@ class Bandwidth(Goal):
                 at = b.x_index("log_omega_b").start
                 lbx[at] = max(lbx[at], math.log(max(problem.requirements.get(self.key).level, 1e-300)))
 
-        b.on_rows(free_design_load)
+        if b.plant == 0:  # a variant's crossing is not the objective's
+            b.on_rows(free_design_load)
         b.on_bounds(bound_first_crossing, self.key, "log_omega_b")
 
     def exchange(self, x: ExchangeContext) -> None:
         ratios = np.array(x.samples[f"{self.key}:band"], dtype=float)
         for i, (load, m) in enumerate(zip(x.loads, x.scenarios, strict=True)):
-            if load != x.design_load and m.bandwidth < self.level:  # the design load's rows are freed
+            freed = load == x.design_load and x.plant == 0  # the objective's crossing states it there
+            if not freed and m.bandwidth < self.level:
                 dip = dip_bottom(x.spec, x.design, load, self.level)
                 if dip is not None:
                     ratios[i] = moved(ratios[i], dip / self.level, 1.0)

@@ -31,7 +31,8 @@ import numpy as np
 from ..errors import ValidationError
 
 if TYPE_CHECKING:  # the contexts import the loop layer only; kept out of the runtime import graph
-    from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
+    from .batch import GuessBatch
+    from .context import ExchangeContext, RowBuilder, Scenario
     from .control import ControlScenario
     from .view import GoalView
 

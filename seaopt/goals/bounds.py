@@ -34,7 +34,8 @@ from ..loop.metrics import OMEGA_INF, MetricGrid
 from ..loop.responses import MAPS, dc_value, response_function
 from ..loop.sampled import db
 from .base import BACKOFF, Goal, Sense
-from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
+from .batch import GuessBatch
+from .context import ExchangeContext, RowBuilder, Scenario
 from .control import DENSE, EPS_DC, ControlScenario, refined_max
 from .sampling import N_REFINE, moved
 from .view import Curve, GoalView, load_label

@@ -1,16 +1,16 @@
 """What a goal's hooks are given: one context per evaluator.
 
-:class:`Scenario` (exact metrics of one design at one load), :class:`GuessBatch`
-(every design of the gridded guess on a sampled grid), :class:`RowBuilder` (the CasADi
-NLP under construction, with named variables, parameters and rows) and
-:class:`ExchangeContext` (a solve and its exact check). The python-control context,
-:class:`seaopt.goals.control.ControlScenario`, lives beside the routes it uses.
+:class:`Scenario` (exact metrics of one design at one load), :class:`RowBuilder` (the CasADi
+NLP under construction, with named variables, parameters and rows), :class:`StartContext` (a
+start design) and :class:`ExchangeContext` (a solve and its exact check). The gridded guess's
+context, :class:`seaopt.goals.batch.GuessBatch`, and the python-control one,
+:class:`seaopt.goals.control.ControlScenario`, live beside the routes they use.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Hashable
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -20,11 +20,10 @@ import numpy as np
 from ..loop.controller import Design
 from ..loop.metrics import ScenarioMetrics
 from ..loop.model import Load
-from ..loop.responses import LoopSpec, batch_response, casadi_dc_value, casadi_map, dc_value
-from ..loop.sampled import first_crossings
+from ..loop.responses import LoopSpec, casadi_dc_value, casadi_map
 from .sampling import Samples, bands
 
-__all__ = ["Scenario", "GuessBatch", "RowBuilder", "Block", "ExchangeContext", "StartContext"]
+__all__ = ["Scenario", "RowBuilder", "Block", "ExchangeContext", "StartContext"]
 
 
 @dataclass(frozen=True)
@@ -37,89 +36,6 @@ class Scenario:
     metrics: ScenarioMetrics
 
 
-class GuessBatch:
-    """Every design of a guess grid, evaluated on one log grid; responses cached per map and load.
-
-    Parameters
-    ----------
-    spec : LoopSpec
-        The loop.
-    Kp, Kd, wc : numpy.ndarray
-        One entry per design.
-    omega : numpy.ndarray
-        The sampling grid [rad/s].
-    """
-
-    def __init__(self, spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
-                 omega: np.ndarray) -> None:
-        self.spec, self.Kp, self.Kd, self.wc, self.omega = spec, Kp, Kd, wc, omega
-        self.designs = [Design(Kp=float(a), Kd=float(c), wc=float(w)) for a, c, w in zip(Kp, Kd, wc,
-        strict=True)]
-        self._cache: dict[Hashable, Any] = {}
-
-    def cached(self, key: Hashable, make: Callable[[], Any]) -> Any:
-        """``make()``, computed once per batch and then recalled by ``key``.
-
-        Goals use it for what they evaluate on the whole batch (e.g. the step responses of every
-        design), so that several goals share it.
-
-        Parameters
-        ----------
-        key : hashable
-            Names the value; a tuple starting with what it is, e.g. ``("step", "H_ry", load)``.
-        make : callable
-            Builds the value on first use.
-
-        Returns
-        -------
-        object
-            The stored value.
-        """
-        if key not in self._cache:
-            self._cache[key] = make()
-        return self._cache[key]
-
-    def response(self, name: str, load: Load | None) -> np.ndarray:
-        """``H(j omega)`` of every design, shape ``(designs, omega)``; ``load=None``: the nominal loop."""
-        return self.cached(("resp", name, load), lambda: batch_response(self.spec, name, self.Kp, self.Kd,
-                                                                        self.wc, self.omega, load))
-
-    def dc(self, name: str, load: Load | None) -> np.ndarray:
-        """Exact DC values of every design."""
-        return self.cached(("dc", name, load),
-                           lambda: np.array([dc_value(self.spec, name, d, load) for d in self.designs]))
-
-    def first_crossing(self, name: str, load: Load | None, level: np.ndarray) -> np.ndarray:
-        """First frequency where ``|H|`` crosses ``level`` (one per design), interpolated."""
-        return np.atleast_1d(first_crossings(self.omega, np.abs(self.response(name, load)), level))
-
-    def margins(self, load: Load) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Sampled PM [deg], DM [s] and the gain margin closest to 0 dB [dB] over every crossing."""
-        return self.cached(("margins", load), lambda: _sampled_margins(self.response("L", load), self.omega))
-
-
-def _sampled_margins(L: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    lm = np.log(np.abs(L))
-    n = L.shape[0]
-    pm, dm, gm = np.full(n, np.inf), np.full(n, np.inf), np.full(n, np.inf)
-    for r in range(n):
-        for i in np.flatnonzero(np.sign(lm[r, :-1]) != np.sign(lm[r, 1:])):
-            t = lm[r, i] / (lm[r, i] - lm[r, i + 1])
-            w = omega[i] * (omega[i + 1] / omega[i]) ** t
-            theta = np.angle(L[r, i]) + t * np.angle(L[r, i + 1] / L[r, i])
-            theta = (theta + math.pi) % (2 * math.pi) - math.pi
-            pm[r] = min(pm[r], 180.0 - abs(math.degrees(theta)))
-            dm[r] = min(dm[r], ((theta + math.pi) % (2 * math.pi)) / w)
-        im = L[r].imag
-        for i in np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:])):
-            t = im[i] / (im[i] - im[i + 1])
-            re = L[r, i].real + t * (L[r, i + 1].real - L[r, i].real)
-            if re < 0.0:
-                g = -20.0 * math.log10(-re)
-                gm[r] = g if abs(g) < abs(gm[r]) else gm[r]
-    return pm, dm, gm
-
-
 @dataclass(frozen=True)
 class StartContext:
     """A start design with its exact metrics: per scenario and at the design load."""
@@ -129,6 +45,8 @@ class StartContext:
     design_point: ScenarioMetrics
     #: the worst normalised value of the soft goals at the design (the start of ``t``)
     soft: float = 1.0
+    #: the same design on each plant variant (``scenarios`` there are the variant's)
+    variants: tuple[StartContext, ...] = ()
 
 
 @dataclass
@@ -172,12 +90,21 @@ class RowBuilder:
         The symbolic design (``Kd`` is an expression of ``Kp`` in mode ``"rule"``).
     fit : callable or None
         The damping-rule fit ``K_p -> K_d`` in mode ``"rule"``.
+
+    Attributes
+    ----------
+    plant : int
+        0 for the nominal plant (the objective's), ``i`` for the ``i``-th plant variant
+        (:meth:`for_plant`).
+    prefix : str
+        What this builder puts before every name it registers (``""``, or ``"plant<i>/"``).
     """
 
     def __init__(self, spec: LoopSpec, n_scenarios: int, d_l: float, grid: np.ndarray,
                  Kp: ca.SX, Kd: ca.SX, wc: ca.SX, fit: Callable[[Any], Any] | None) -> None:
         self.spec, self.n_scenarios, self.d_l, self.grid = spec, n_scenarios, d_l, grid
         self.Kp, self.Kd, self.wc, self.fit = Kp, Kd, wc, fit
+        self.plant, self.prefix = 0, ""
         self.variables: list[Block] = []
         self.parameters: list[Block] = []
         self.rows: list[Block] = []
@@ -187,50 +114,86 @@ class RowBuilder:
         self.row_rules: list[Callable[[Any, np.ndarray], None]] = []
         self.certificates: list[Callable[[Any], str | None]] = []
         self.state: dict[str, Any] = {}
+        self._root_state = self.state  # where the soft bound lives (the nominal builder's state)
+        self._levels: dict[str, ca.SX] = {}
         #: the goal whose rows are being added (set by the NLP around each :meth:`Goal.rows`)
         self.current: Any = None
         self._maps: dict[tuple[str, bool], ca.Function] = {}
         self.bands = bands(grid.size)
         self.loads = self.parameter("I_l", n_scenarios)
 
+    def for_plant(self, spec: LoopSpec, plant: int) -> RowBuilder:
+        """A builder of the same NLP whose goals see the loop ``spec`` (plant variant ``plant``).
+
+        It shares the design, the loads, the levels, the soft bound and every list of blocks and
+        rules with this builder, prefixes every name it registers with ``"plant<i>/"`` and keeps its
+        own maps and :attr:`state`. The nominal plant's bound rules and certificates stay the
+        nominal plant's: a variant's :meth:`on_bounds` and :meth:`on_certificate` do nothing (the
+        bounds tighten the objective's crossing or the nominal effort; a proof on a variant is not
+        attempted).
+        """
+        sub = RowBuilder(spec, self.n_scenarios, self.d_l, self.grid, self.Kp, self.Kd, self.wc, self.fit)
+        sub.plant, sub.prefix = plant, f"plant{plant}/"
+        sub.variables, sub.parameters, sub.rows = self.variables, self.parameters, self.rows
+        sub.bound_owners, sub.row_rules, sub._levels = self.bound_owners, self.row_rules, self._levels
+        sub.loads, sub._root_state = self.loads, self._root_state  # its own ``I_l`` was never shared
+        return sub
+
     # ------------------------------------------------------------------ registration
     def variable(self, name: str, n: int, lo: float, hi: float,
                  start: Callable[[StartContext], np.ndarray]) -> ca.SX:
-        """A block of ``n`` decision variables in ``[lo, hi]``, started by ``start``."""
-        x = ca.SX.sym(name, n)
-        self.variables.append(Block(name, x, np.full(n, lo), np.full(n, hi), start=start))
+        """A block of ``n`` decision variables in ``[lo, hi]``, started by ``start``.
+
+        A variant's ``start`` is given the variant's context (:attr:`StartContext.variants`).
+        """
+        x = ca.SX.sym(self.prefix + name, n)
+        plant = self.plant
+        begin = start if plant == 0 else (lambda s: start(s.variants[plant - 1]))
+        self.variables.append(Block(self.prefix + name, x, np.full(n, lo), np.full(n, hi), start=begin))
         return x
 
     def parameter(self, name: str, n: int | tuple[int, int]) -> ca.SX:
         """A parameter block (values from the problem at every solve)."""
-        p = ca.SX.sym(name, *((n,) if isinstance(n, int) else n))
-        self.parameters.append(Block(name, p, np.zeros(0), np.zeros(0)))
+        p = ca.SX.sym(self.prefix + name, *((n,) if isinstance(n, int) else n))
+        self.parameters.append(Block(self.prefix + name, p, np.zeros(0), np.zeros(0)))
         return p
 
     def sample(self, name: str, default: np.ndarray, upper: float = math.inf) -> ca.SX:
         """Movable sample positions: a parameter with a default (:class:`~seaopt.goals.sampling.Samples`)."""
         default = np.asarray(default, dtype=float)
+        name = self.prefix + name
         p = ca.SX.sym(name, *default.shape) if default.ndim == 2 else ca.SX.sym(name, default.size)
         self.parameters.append(Block(name, p, np.zeros(0), np.zeros(0), default=default, upper=upper))
         return p
 
     def level(self, goal: Any) -> ca.SX:
-        """The backed-off level of ``goal`` as a parameter; for a soft goal relaxed by :meth:`soft_bound`."""
-        level = self.parameter(f"level:{goal.key}", 1)
+        """The backed-off level of ``goal`` as a parameter; for a soft goal relaxed by :meth:`soft_bound`.
+
+        One parameter per goal, shared by every plant.
+        """
+        if goal.key not in self._levels:
+            p = ca.SX.sym(f"level:{goal.key}", 1)
+            self.parameters.append(Block(f"level:{goal.key}", p, np.zeros(0), np.zeros(0)))
+            self._levels[goal.key] = p
+        level = self._levels[goal.key]
         return goal.relaxed(level, self.soft_bound()) if goal.soft else level
 
     def soft_bound(self) -> ca.SX:
         """``t``, the bound on every soft goal's normalised value (the soft objective minimises it)."""
-        if "soft:t" not in self.state:
-            self.state["soft:t"] = self.variable("soft:t", 1, 1e-6, 1e6, start=lambda s: np.array([s.soft]))
-        return self.state["soft:t"]
+        root = self._root_state
+        if "soft:t" not in root:
+            root["soft:t"] = ca.SX.sym("soft:t", 1)
+            self.variables.append(Block("soft:t", root["soft:t"], np.full(1, 1e-6), np.full(1, 1e6),
+                                        start=lambda s: np.array([s.soft])))
+        return root["soft:t"]
 
     def add(self, name: str, expr: ca.SX, lo: float, hi: float) -> slice:
         """Rows ``lo <= expr <= hi``; returns where they sit in ``g``."""
         expr = ca.vec(expr)
         start = sum(b.expr.numel() for b in self.rows)
         index = slice(start, start + expr.numel())
-        self.rows.append(Block(name, expr, np.full(expr.numel(), lo), np.full(expr.numel(), hi), index=index))
+        self.rows.append(Block(self.prefix + name, expr, np.full(expr.numel(), lo), np.full(expr.numel(), hi),
+                               index=index))
         return index
 
     def on_bounds(self, rule: Callable[[Any, np.ndarray, np.ndarray], None], owner: str,
@@ -239,8 +202,8 @@ class RowBuilder:
 
         ``owner`` (a goal key) is credited with that variable's bound multiplier.
         """
-        if self.current is not None and self.current.soft:
-            return  # an exact bound of a soft goal would make it hard
+        if self.plant or (self.current is not None and self.current.soft):
+            return  # an exact bound of a soft goal would make it hard; a variant's: see for_plant
         self.bound_rules.append(rule)
         self.bound_owners[variable] = owner
 
@@ -250,13 +213,13 @@ class RowBuilder:
 
     def on_certificate(self, rule: Callable[[Any], str | None]) -> None:
         """``rule(problem)``: a message when an exact bound proves the problem infeasible, else None."""
-        if self.current is not None and self.current.soft:
-            return  # a soft goal cannot make the problem infeasible
+        if self.plant or (self.current is not None and self.current.soft):
+            return  # a soft goal cannot make the problem infeasible; a variant's: see for_plant
         self.certificates.append(rule)
 
     def x_index(self, name: str) -> slice:
         """Where the variable block ``name`` sits in ``x`` (after :meth:`layout`)."""
-        return next(b.index for b in self.variables if b.name == name)
+        return next(b.index for b in self.variables if b.name == self.prefix + name)
 
     def layout(self) -> None:
         """Fix the positions of the variable and parameter blocks (in registration order)."""
@@ -353,6 +316,9 @@ class ExchangeContext:
         The samples of the solve (every name filled in); goals replace entries.
     state : dict
         The NLP builder's per-goal state (e.g. whether a bound is exact).
+    plant : int
+        0: the nominal plant; ``i``: the ``i``-th variant (``spec`` and ``scenarios`` are its own,
+        the objective's design load has no special rows there).
     """
 
     spec: LoopSpec
@@ -363,6 +329,7 @@ class ExchangeContext:
     violated: tuple[str, ...]
     samples: Samples
     state: dict[str, Any]
+    plant: int = 0
 
     def move(self, name: str, value: np.ndarray) -> None:
         """Replace the samples ``name``."""

@@ -28,7 +28,8 @@ from ..loop.metrics import MetricGrid, peak
 from ..loop.responses import LoopSpec, dc_value, response_function
 from ..loop.sampled import db
 from .base import Goal, Sense
-from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
+from .batch import GuessBatch
+from .context import ExchangeContext, RowBuilder, Scenario
 from .control import ControlScenario
 from .effort_rule import EffortRule
 from .peaks import exchange_peaks, peak_rows

@@ -34,7 +34,8 @@ import numpy as np
 from ..loop.metrics import Crossover, MetricGrid, margins
 from ..loop.responses import response_function
 from .base import Goal, Sense
-from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
+from .batch import GuessBatch
+from .context import ExchangeContext, RowBuilder, Scenario
 from .control import ControlScenario
 from .sampling import N_REFINE, moved
 from .view import Curve, GoalView, Points, Region, load_label

@@ -27,7 +27,8 @@ import numpy as np
 
 from ..loop.passivity import passivity, port_cosine
 from .base import BACKOFF, Goal, Scale, Sense, check_level
-from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
+from .batch import GuessBatch
+from .context import ExchangeContext, RowBuilder, Scenario
 from .control import DENSE, ControlScenario, refined_max
 from .sampling import N_REFINE, moved
 from .sensitivity import in_band

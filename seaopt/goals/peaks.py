@@ -21,7 +21,8 @@ from ..loop.metrics import MetricGrid, peak
 from ..loop.responses import dc_value, response_function
 from ..loop.sampled import db
 from .base import Goal, Sense
-from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
+from .batch import GuessBatch
+from .context import ExchangeContext, RowBuilder, Scenario
 from .control import ControlScenario, map_peak
 from .sampling import N_REFINE, moved
 from .view import Curve, GoalView, load_label

@@ -46,7 +46,8 @@ from ..loop.poles import (
 )
 from ..loop.responses import LoopSpec
 from .base import Goal, Sense
-from .context import GuessBatch, RowBuilder, Scenario
+from .batch import GuessBatch
+from .context import RowBuilder, Scenario
 from .control import ControlScenario
 from .view import GoalView, Points, Region, load_label
 

@@ -34,7 +34,8 @@ from ..loop.metrics import MetricGrid, peak
 from ..loop.responses import dc_value, response_function
 from ..loop.sampled import db
 from .base import Goal, Sense, check_level
-from .context import ExchangeContext, GuessBatch, RowBuilder, Scenario
+from .batch import GuessBatch
+from .context import ExchangeContext, RowBuilder, Scenario
 from .control import DENSE, EPS_DC, ControlScenario, peak_of, refined_max
 from .sampling import N_REFINE, moved
 from .view import Curve, Disk, GoalView, load_label

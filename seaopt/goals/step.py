@@ -46,7 +46,8 @@ from ..loop.model import Load
 from ..loop.step import StepResponse
 from ..loop.step_cx import StepChain
 from .base import Goal
-from .context import ExchangeContext, GuessBatch, RowBuilder, StartContext
+from .batch import GuessBatch
+from .context import ExchangeContext, RowBuilder, StartContext
 from .sampling import moved
 from .step_base import BAND, N_MOVABLE, RELAX, StepGoal, chains, first_crossings, last_exit
 from .step_control import ControlStep

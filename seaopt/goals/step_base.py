@@ -18,7 +18,8 @@ from ..loop.sampled import expected_origin_poles
 from ..loop.step import StepResponse, batch_step, step_response
 from ..loop.step_cx import StepChain, doubling_grid
 from .base import Goal, Sense
-from .context import GuessBatch, RowBuilder, Scenario
+from .batch import GuessBatch
+from .context import RowBuilder, Scenario
 from .control import ControlScenario
 from .step_control import ControlStep
 from .view import Curve, GoalView, load_label

@@ -14,7 +14,8 @@ import numpy as np
 
 from ..errors import ValidationError
 from ..loop.step import StepResponse
-from .context import ExchangeContext, GuessBatch, RowBuilder
+from .batch import GuessBatch
+from .context import ExchangeContext, RowBuilder
 from .step_base import GUESS_TIMES, RELAX, StepGoal, chains
 from .step_control import ControlStep
 

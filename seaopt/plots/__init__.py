@@ -22,9 +22,10 @@ from .landscape import objective_landscape as objective_landscape
 from .landscape import requirement_label as requirement_label
 from .mu import mu_curves as mu_curves
 from .mu import uncertainty_cover as uncertainty_cover
+from .robust import monte_carlo_histogram as monte_carlo_histogram
 from .time import frf_overlay as frf_overlay
 from .time import time_window as time_window
 
 __all__ = ["objective_landscape", "bode_family", "nyquist", "damping_rule", "save", "requirement_label",
            "time_window", "frf_overlay", "mu_curves", "uncertainty_cover", "dk_figures",
-           "goal_figures"]
+           "goal_figures", "monte_carlo_histogram"]

@@ -25,15 +25,27 @@ tables (every key optional unless marked; unknown tables or keys are errors):
     inertia the objective is evaluated at, one of the loads; default the smallest).
 ``[grid]``
     ``omega_min``, ``omega_max`` [rad/s] and ``points`` of the optimiser's grid.
+``[uncertainty]``
+    Model error (:class:`Uncertainty`, format in :mod:`seaopt.problem.uncertainty_table`): a box
+    of plant parameters, ``relative = {k_b = 0.2, ...}`` (``[(1 - r) x, (1 + r) x]`` about the
+    plant's value, ``0 <= r < 1``), ``absolute = {d_m = [lo, hi], ...}`` (of ``k_b, I_m, d_m,
+    k_g, d_mg``) and ``I_g = [lo, hi]`` (gear inertia, three-body plants), searched for the worst
+    case (``rounds``, default 8) and sampled (``samples``, 1000, ``seed``, 0); and
+    ``[[uncertainty.variant]]`` tables (at most :data:`~seaopt.problem.uncertainty.MAX_VARIANTS`),
+    fixed plants tuned and checked beside the nominal one: ``model`` ("lumped" | "three_body",
+    with ``I_g``), overrides of ``k_b, I_m, d_m, k_g, d_mg, d_gl`` and a ``label``. Without the
+    table: ``Uncertainty()``.
 
 Every number has a range (docs/ranges.md; the plant's in
 :data:`~seaopt.loop.model.PLANT_RANGES`, the tunables' in
 :data:`~seaopt.loop.controller.DESIGN_RANGES`) and every size a budget
-(:data:`MAX_LOADS`, :data:`MAX_GRID_POINTS`, :data:`MAX_LOAD_POINTS`, :data:`MAX_FILE_BYTES`).
+(:data:`MAX_LOADS`, :data:`MAX_GRID_POINTS`, :data:`MAX_LOAD_POINTS` counting every load on every
+plant, :data:`MAX_FILE_BYTES`).
 An error is one line naming the field (and, from a file, the file and line) and what is allowed.
 
 The parts: :mod:`seaopt.problem.budgets` (sizes, ranges and the NLP's cost model),
-:mod:`seaopt.problem.tuning_problem` (the dataclasses), :mod:`seaopt.problem.tables` (the tables to a
+:mod:`seaopt.problem.tuning_problem` (the dataclasses), :mod:`seaopt.problem.uncertainty` (the model
+error), :mod:`seaopt.problem.tables` and :mod:`seaopt.problem.uncertainty_table` (the tables to a
 problem) and :mod:`seaopt.problem.file` (reading the file); their public names are re-exported here.
 """
 
@@ -56,12 +68,14 @@ from .budgets import (
 from .file import load_problem
 from .tables import problem_from_dict
 from .tuning_problem import Bounds, Grid, Objective, TuningProblem
+from .uncertainty import Uncertainty
 
 __all__ = [
     "Bounds",
     "Objective",
     "Grid",
     "TuningProblem",
+    "Uncertainty",
     "load_problem",
     "problem_from_dict",
     "nlp_build_estimate",

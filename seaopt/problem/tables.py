@@ -34,13 +34,14 @@ from .budgets import (
     shown,
 )
 from .tuning_problem import Bounds, Grid, Objective, TuningProblem
+from .uncertainty_table import uncertainty_from_table, uncertainty_range
 
 __all__ = ["problem_from_dict", "allowed_range", "TABLES"]
 
 # ----------------------------------------------------------------------------- the file's tables
 
 #: the tables of a problem file (besides the top-level ``name``)
-TABLES = {"plant", "loads", "controller", "requirements", "bounds", "objective", "grid"}
+TABLES = {"plant", "loads", "controller", "requirements", "bounds", "objective", "grid", "uncertainty"}
 
 
 def _take(table: dict[str, Any], name: str, allowed: set[str]) -> dict[str, Any]:
@@ -71,6 +72,8 @@ def allowed_range(table: str, key: str) -> str:
             return ""  # a goal whose level is no number states what it takes itself
         lo, hi = cls.bounds
         return f"in [{short(lo)}, {short(hi)}]" + ("" if cls.unit == "-" else f" {cls.unit}")
+    if table == "uncertainty":
+        return uncertainty_range(key)
     allowed = _RANGES.get(f"{table}.{key}")
     return "" if allowed is None else str(allowed)
 
@@ -278,10 +281,14 @@ def problem_from_dict(data: Mapping[str, Any], default_name: str = "problem") ->
     loads = _loads(_table(data, "loads"), points)
     if not loads:
         raise ValidationError("`loads.I_l` must hold at least one load inertia [kg m^2], got []")
-    if len(loads) * points > MAX_LOAD_POINTS:
+    uncertainty = uncertainty_from_table(_table(data, "uncertainty"), plant)
+    plants = 1 + len(uncertainty.variants)  # every load on every plant: the NLP's scenarios
+    if len(loads) * plants * points > MAX_LOAD_POINTS:
+        sizes, got, fewer = ("`loads` x `grid.points`", f"{len(loads)}", "loads") if plants == 1 else (
+            "`loads` x plants x `grid.points`", f"{len(loads)} x {plants}", "loads, variants")
         raise ValidationError(
-            f"`loads` x `grid.points` must be at most {MAX_LOAD_POINTS}, got {len(loads)} x {points} "
-            f"({estimate_text(len(loads), points)}); use fewer loads or points"
+            f"{sizes} must be at most {MAX_LOAD_POINTS}, got {got} x {points} "
+            f"({estimate_text(len(loads) * plants, points)}); use fewer {fewer} or points"
         )
     ctrl = _take(
         _table(data, "controller"),
@@ -316,4 +323,5 @@ def problem_from_dict(data: Mapping[str, Any], default_name: str = "problem") ->
             omega_max=_number("grid", "omega_max", grid_t.get("omega_max", 1e5)),
             points=points,
         ),
+        uncertainty=uncertainty,
     )

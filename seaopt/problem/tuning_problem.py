@@ -33,6 +33,7 @@ from .budgets import (
     over_limit,
     shown,
 )
+from .uncertainty import Uncertainty
 
 __all__ = ["Bounds", "Objective", "Grid", "TuningProblem", "OBJECTIVE_KINDS", "MARGINS"]
 
@@ -190,8 +191,11 @@ class TuningProblem:
         Weight and design load (which may lie outside ``loads`` here; a problem file requires it
         to be one of them).
     grid : Grid
-        The optimiser's frequency grid; ``len(loads) * grid.points`` at most
-        ``REFINEMENT * MAX_LOAD_POINTS`` (a problem file: :data:`MAX_LOAD_POINTS`).
+        The optimiser's frequency grid; ``len(loads) * plants * grid.points`` at most
+        ``REFINEMENT * MAX_LOAD_POINTS`` (a problem file: :data:`MAX_LOAD_POINTS`), with ``plants``
+        the nominal one and the variants of ``uncertainty``.
+    uncertainty : Uncertainty
+        Plant variants tuned and checked beside the nominal plant, and a box to search.
 
     Raises
     ------
@@ -212,6 +216,7 @@ class TuningProblem:
     bounds: Bounds = field(default_factory=Bounds)
     objective: Objective = field(default_factory=Objective)
     grid: Grid = field(default_factory=Grid)
+    uncertainty: Uncertainty = field(default_factory=Uncertainty)
 
     def __post_init__(self) -> None:
         self._check_types()
@@ -230,12 +235,14 @@ class TuningProblem:
             seen.add(load)
             check_load_friction(self.plant, load)
         check_load_friction(self.plant, self.objective.design_load, "objective.design_load")
-        size, hi = len(self.loads) * self.grid.points, REFINEMENT * MAX_LOAD_POINTS
+        plants = 1 + len(self.uncertainty.variants)
+        size, hi = len(self.loads) * plants * self.grid.points, REFINEMENT * MAX_LOAD_POINTS
         if size > hi:
             raise ValidationError(
-                f"`loads` x `grid.points` must be at most {hi}, got {size} "
-                f"({estimate_text(len(self.loads), self.grid.points)})"
+                f"`loads` x plants x `grid.points` must be at most {hi}, got {size} "
+                f"({estimate_text(len(self.loads) * plants, self.grid.points)})"
             )
+        self.uncertainty.check_plant(self.plant)
         ratio = self.damping_ratio
         number = not isinstance(ratio, bool) and isinstance(ratio, (*INTEGERS, float, np.floating))
         if not (number and 0.0 < ratio < 1.0):
@@ -272,7 +279,7 @@ class TuningProblem:
             object.__setattr__(self, "loads", tuple(self.loads))
         expected: dict[str, type] = {
             "name": str, "plant": SEAParams, "loads": tuple, "filt": QFilter, "requirements": Requirements,
-            "bounds": Bounds, "objective": Objective, "grid": Grid,
+            "bounds": Bounds, "objective": Objective, "grid": Grid, "uncertainty": Uncertainty,
         }
         for name, kind in expected.items():
             value = getattr(self, name)
@@ -287,3 +294,8 @@ class TuningProblem:
         """Loop structure: lumped plant controlled with the lumped model inside the DOB."""
         act = lumped_actuator(self.plant)
         return LoopSpec(act, act, self.filt, self.loop_delay_s)
+
+    def variant_specs(self) -> tuple[LoopSpec, ...]:
+        """The loop of every plant variant (the same controller and DOB model, another plant)."""
+        nominal = self.spec()
+        return tuple(v.spec(nominal) for v in self.uncertainty.variants)

@@ -41,10 +41,11 @@ from ..loop.damping import kd_for_damping
 from ..loop.metrics import ScenarioMetrics, scenario_metrics
 from ..loop.model import log_spaced_loads, three_body_actuator
 from ..problem import TuningProblem
-from ..references import PREVIOUS_DESIGN, REPORT_DESIGN, REPORT_KD_AT_KP3
+from ..references import CENTAURO_I_G, PREVIOUS_DESIGN, REPORT_DESIGN, REPORT_KD_AT_KP3
 from ..tuning.solve import Tuner
 from .data import Controller, Figures, Progress, ReportData, Section, SectionBuilder, TimeDomainOptions
 from .markdown import fmt, md_table
+from .model_error import model_error_section
 from .mu import mu_section
 from .sections import compute_time_domain, time_domain_section
 
@@ -55,8 +56,6 @@ if TYPE_CHECKING:
 __all__ = ["CENTAURO_I_G", "COMPARISON_LOADS", "SECTIONS", "robust_variant", "compute_report", "write_report",
            "frequency_section", "metrics_table", "robustness_summary", "printed_vs_computed"]
 
-#: gear inertia of the CENTAURO medium joint, link-side [kg m^2] (shared/data/actuators.toml)
-CENTAURO_I_G = 0.07885
 #: the comparison loads: 7 log-spaced over 0.04..10 kg m^2 (the report's Figs. 8-11, 16-18)
 COMPARISON_LOADS = log_spaced_loads(0.04, 10.0, 7)
 
@@ -255,7 +254,8 @@ def frequency_section(data: ReportData, out: Path, progress: Progress) -> Sectio
 
 
 #: the sections after the tables, in order; append a builder to add one
-SECTIONS: tuple[SectionBuilder, ...] = (frequency_section, time_domain_section, mu_section)
+SECTIONS: tuple[SectionBuilder, ...] = (frequency_section, time_domain_section, mu_section,
+                                        model_error_section)
 
 
 def _json_ready(data: ReportData, sections: Sequence[Section]) -> dict[str, Any]:

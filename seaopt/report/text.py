@@ -8,9 +8,10 @@ from typing import Any
 
 from ..check import CrossCheck
 from ..evaluate import Evaluation
+from ..loop.metrics import ScenarioMetrics
 from ..tuning.result import TuneResult
 
-__all__ = ["format_table", "evaluation_text", "check_text", "comparison_text", "tune_text"]
+__all__ = ["format_table", "evaluation_text", "plants_text", "check_text", "comparison_text", "tune_text"]
 
 
 def _fmt(x: float, digits: int = 4) -> str:
@@ -54,11 +55,13 @@ def evaluation_text(ev: Evaluation) -> str:
             for m in ev.scenarios
         ],
     )
+    where = ["worst at"] if ev.variants else []
     reqs = format_table(
-        ["requirement", "limit", "worst value", "slack", "unit", "normalised", "holds"],
+        ["requirement", "limit", "worst value", "slack", "unit", "normalised", "holds", *where],
         [
             [_label(r), f"{'>=' if r.sense == 'min' else '<='} {_fmt(r.limit)}", r.value, r.slack,
-             r.unit, r.normalised, ("soft: " if r.soft else "") + ("yes" if r.holds else "NO")]
+             r.unit, r.normalised, ("soft: " if r.soft else "") + ("yes" if r.holds else "NO"),
+             *([_worst_at(ev, r)] if ev.variants else [])]
             for r in ev.requirements
         ],
     )
@@ -72,10 +75,26 @@ def evaluation_text(ev: Evaluation) -> str:
         "load (DOB integrator cancelling the load's zero)."
     )
     obj = f"objective (report eq. 14) at I_l = {ev.design_point.I_l:g}: {ev.objective:.6g} s/rad"
-    parts = [head, scen, reqs, f"{obj}\n{verdict}"]
+    parts = [head, scen, *([plants_text(ev)] if ev.variants else []), reqs, f"{obj}\n{verdict}"]
     if ev.check is not None:
         parts.append(check_text(ev.check))
     return "\n\n".join(parts + [origin])
+
+
+def _worst_row(label: str, sc: tuple[ScenarioMetrics, ...]) -> list[Any]:
+    return [label, all(m.stable for m in sc), min(m.phase_margin_deg for m in sc),
+            1e3 * min(m.delay_margin_s for m in sc), min((m.gain_margin_db for m in sc), key=abs),
+            min(m.bandwidth for m in sc)]
+
+
+def plants_text(ev: Evaluation) -> str:
+    """Worst metrics over the loads on each plant (empty without variants)."""
+    if not ev.variants:
+        return ""
+    rows = [_worst_row("nominal (lumped model)", ev.scenarios)]
+    rows += [_worst_row(v.label, v.scenarios) for v in ev.variants]
+    return "per plant, worst over the loads:\n" + format_table(
+        ["plant", "stable", "PM deg", "DM ms", "GM dB", "w_b rad/s"], rows)
 
 
 def check_text(c: CrossCheck) -> str:
@@ -123,6 +142,19 @@ def tune_text(result: TuneResult, comparison: Sequence[tuple[str, Evaluation]]) 
     ]
     parts = ["\n".join(lines), comparison_text(comparison), evaluation_text(result.evaluation)]
     return "\n\n".join(parts)
+
+
+def _worst_at(ev: Evaluation, r: Any) -> str:
+    """The plant and load of ``r``'s worst value (``per_scenario``: nominal loads, then each variant's)."""
+    values = list(r.per_scenario)
+    if not values or all(v == values[0] for v in values):
+        return "all alike"
+    pick = min if r.sense == "min" else max
+    i = values.index(pick(values, key=lambda v: -math.inf if math.isnan(v) else v))
+    plants = [("nominal", ev.scenarios), *((v.label, v.scenarios) for v in ev.variants)]
+    n = len(ev.scenarios)
+    label, scenarios = plants[i // n]
+    return f"{label}, I_l = {scenarios[i % n].I_l:g}"
 
 
 def _label(check: Any) -> str:

@@ -12,9 +12,11 @@
   :mod:`~seaopt.robust.mu_study` (the study over several designs);
 - mu-synthesis: :mod:`~seaopt.robust.dk` (D-K iteration), :mod:`~seaopt.robust.dk_scaling` (its D step),
   :mod:`~seaopt.robust.dk_plant` (the SEA's problem), :mod:`~seaopt.robust.dk_study` (design and checks);
-- model error: :mod:`~seaopt.robust.variants` (plants the DOB does not know: perturbed lumped
-  parameters, the three-body gear, boxes of them; exact checks on them) and
-  :mod:`~seaopt.robust.worst_case` (the worst point of a box per goal, Monte-Carlo validation).
+- model error: :mod:`~seaopt.robust.variants` (exact checks on plants the DOB does not know,
+  :mod:`seaopt.loop.variants`), :mod:`~seaopt.robust.worst_case` (the worst point of a box per
+  goal, Monte-Carlo validation), :mod:`~seaopt.robust.robust_tune` (tune, search the box, add the
+  worst points, re-tune) and :mod:`~seaopt.robust.model_error` (designs on the three-body plant and
+  over a box, for the report).
 
 The modules return data; figures of it are in :mod:`seaopt.plots`, which this package never imports.
 """

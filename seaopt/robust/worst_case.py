@@ -12,7 +12,7 @@ independent check.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import minimize
@@ -75,12 +75,15 @@ class MonteCarlo:
         The five points with the largest worst normalised value, worst first.
     normalised : numpy.ndarray
         Worst normalised hard-goal value per sample (<= 1: met; inf: unstable), for a histogram.
+    per_goal : dict of str to numpy.ndarray
+        The normalised value of each hard goal (and ``"stable"``) per sample.
     """
 
     samples: int
     met: int
     worst: tuple[VariantCheck, ...]
     normalised: np.ndarray
+    per_goal: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def fraction(self) -> float:
@@ -140,7 +143,10 @@ def monte_carlo(problem: TuningProblem, design: Design, box: ParameterBox, n: in
     checks = [evaluate_variant(problem, design, box.variant(p)) for p in points]
     normalised = np.array([c.worst_normalised() for c in checks])
     order = np.argsort(-normalised, kind="stable")[:5]
-    return MonteCarlo(n, int(sum(c.feasible for c in checks)), tuple(checks[i] for i in order), normalised)
+    scores = [_scores(c) for c in checks]
+    per_goal = {g: np.array([sc[g][0] for sc in scores]) for g in scores[0]}
+    return MonteCarlo(n, int(sum(c.feasible for c in checks)), tuple(checks[i] for i in order), normalised,
+                      per_goal)
 
 
 def _log(x: np.ndarray) -> np.ndarray:

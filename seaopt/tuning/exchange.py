@@ -20,10 +20,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..evaluate import Evaluation
+from ..evaluate import Evaluation, plant_checks
 from ..goals.bandwidth import dip_bottom
 from ..goals.context import ExchangeContext
 from ..goals.sampling import Samples, moved
+from ..loop.metrics import ScenarioMetrics
+from ..loop.responses import LoopSpec
 from ..problem import TuningProblem
 from .nlp import RawSolve, TuningNLP
 
@@ -69,5 +71,24 @@ def refined(
             x.move("objective:band", moved(current["objective:band"], dip / raw.omega_b, 0.99))
     for goal in problem.requirements:
         goal.exchange(x)
-    same = all(np.array_equal(x.samples[name], current[name]) for name in current.values)
-    return None if same else x.samples
+    samples = x.samples
+    for i, (spec, plant) in enumerate(zip(problem.variant_specs(), ev.variants, strict=True), start=1):
+        samples = _plant_exchange(nlp, problem, ev, samples, i, spec, plant.scenarios)
+    same = all(np.array_equal(samples[name], current[name]) for name in current.values)
+    return None if same else samples
+
+
+def _plant_exchange(nlp: TuningNLP, problem: TuningProblem, ev: Evaluation, samples: Samples, plant: int,
+                    spec: LoopSpec, scenarios: tuple[ScenarioMetrics, ...]) -> Samples:
+    """The goals' exchange on one plant variant: its own samples (``plant<i>/...``), its own metrics."""
+    prefix = f"plant{plant}/"
+    own = Samples({name[len(prefix):]: v for name, v in samples.values.items() if name.startswith(prefix)})
+    violated = tuple(r.name for r in plant_checks(problem, spec, ev.design, scenarios)
+                     if not r.holds and not r.soft)
+    x = ExchangeContext(spec=spec, design=ev.design, loads=problem.loads,
+                        design_load=problem.objective.design_load, scenarios=scenarios, violated=violated,
+                        samples=own, state=nlp.plant_states[plant - 1], plant=plant)
+    for goal in problem.requirements:
+        if goal.per_scenario:
+            goal.exchange(x)
+    return Samples({**samples.values, **{prefix + name: v for name, v in x.samples.values.items()}})

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..goals.context import GuessBatch
+from ..goals.batch import GuessBatch
 from ..loop.metrics import stability
 from ..problem import TuningProblem
 
@@ -116,12 +116,16 @@ def landscape(
     # a fit can dip below 0 between its samples; K_d >= 0 is physical
     Kd = np.clip(np.asarray(kd_of(Kp), dtype=float).ravel(), 0.0, None)
     batch = GuessBatch(spec, Kp, Kd, wcs, OMEGA)
+    # every plant variant is a set of scenarios too (a goal of the nominal loop alone: nominal only)
+    plants = [batch, *(GuessBatch(vs, Kp, Kd, wcs, OMEGA) for vs in problem.variant_specs())]
     slack: dict[str, np.ndarray] = {}
     soft = np.zeros(Kp.size)  # the worst normalised value of the soft goals
     for goal in problem.requirements:
         worst = np.full(Kp.size, np.inf)
-        for load in problem.loads if goal.per_scenario else problem.loads[:1]:
-            value = goal.sampled(batch, load)
+        scenarios = [(pb, ld) for pb in plants for ld in problem.loads] if goal.per_scenario else \
+            [(batch, problem.loads[0])]
+        for pb, load in scenarios:
+            value = goal.sampled(pb, load)
             if goal.soft:
                 soft = np.maximum(soft, np.where(np.isnan(value), np.inf, goal.normalised_value(value)))
                 continue
@@ -130,8 +134,9 @@ def landscape(
         if not goal.soft:
             slack[goal.key] = worst
     stable = np.ones(Kp.size, dtype=bool)
-    for load in problem.loads:
-        stable &= np.array([stability(spec, d, load).stable for d in batch.designs])
+    for pb in plants:
+        for load in problem.loads:
+            stable &= np.array([stability(pb.spec, d, load).stable for d in pb.designs])
     slack["stable"] = np.where(stable, 0.0, -1.0)
     dload = problem.objective.design_load
     wb = batch.first_crossing("H_ry", dload, batch.dc("H_ry", dload) / math.sqrt(2))

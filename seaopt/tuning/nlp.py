@@ -29,10 +29,15 @@ Extensions
     another formulation (e.g. :mod:`seaopt.robust.mu_nlp`) appends its own variables,
     parameters, rows and objective through :class:`~seaopt.tuning.nlp_extension.Extension`.
 
+Plant variants
+    (``problem.uncertainty.variants``) repeat every goal's rows on each variant's loop at every
+    load (:meth:`~seaopt.goals.context.RowBuilder.for_plant`: the same design, loads and levels,
+    names prefixed ``plant<i>/``); the objective stays the nominal plant's.
+
 The NLP is built once per *structure* (mode, number of scenarios, free or viscous load, the
-goals' structure, grid size, loop delay). Loads, the design load, goal levels, the weight and
-the sample positions are CasADi parameters and the bounds are solver arguments, so changing
-any of them re-solves without rebuilding.
+goals' structure, grid size, loop delay, the plant variants). Loads, the design load, goal
+levels, the weight and the sample positions are CasADi parameters and the bounds are solver
+arguments, so changing any of them re-solves without rebuilding.
 """
 
 from __future__ import annotations
@@ -86,6 +91,8 @@ class TuningNLP:
     ----------
     builder : RowBuilder
         The named variable, parameter and row blocks (``builder.variables`` etc.).
+    plant_states : list of dict
+        The per-goal state of each plant variant's builder (:meth:`RowBuilder.for_plant`).
     functions : dict of str to casadi.Function
         ``f(x, p)``, ``g(x, p)``, ``grad_f(x, p)`` and ``jac_g(x, p)`` for other solvers.
     extension : Extension or None
@@ -130,6 +137,11 @@ class TuningNLP:
             goal.rows(b)
         b.current = None
         add_stability_rows(b)
+        self.plant_states: list[dict[str, Any]] = []
+        for i, spec in enumerate(problem.variant_specs(), start=1):
+            sub = b.for_plant(spec, i)
+            self._plant_rows(sub, problem)
+            self.plant_states.append(sub.state)
         if problem.requirements.soft:  # systune's form: the worst normalised soft goal, hard goals as rows
             f = b.soft_bound()
         b.layout()
@@ -160,6 +172,16 @@ class TuningNLP:
         self._lbg = np.concatenate(lbg) if lbg else np.zeros(0)
         self._ubg = np.concatenate(ubg) if ubg else np.zeros(0)
         self._kd = ca.Function("Kd", [x], [b.Kd])
+
+    @staticmethod
+    def _plant_rows(b: RowBuilder, problem: TuningProblem) -> None:
+        """Every goal's rows on a plant variant (a goal of the nominal loop alone has none there)."""
+        for goal in problem.requirements:
+            if goal.per_scenario:
+                b.current = goal
+                goal.rows(b)
+        b.current = None
+        add_stability_rows(b)
 
     def _solver_options(self, mode: Mode, ipopt_options: dict[str, Any]) -> dict[str, Any]:
         if self.plugin != "ipopt":  # e.g. CasADi's sqpmethod with a QP solver shipped in the wheel

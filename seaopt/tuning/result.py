@@ -163,13 +163,18 @@ class TuneResult:
         }
 
 
+def _owner(row: str) -> str:
+    """The goal key a row block belongs to: ``"plant1/phase_margin_deg[0]"`` -> ``"phase_margin_deg"``."""
+    return row.split("/")[-1].split("[")[0].split(":")[0]
+
+
 def _binding(raw: RawSolve, ev: Evaluation) -> tuple[Binding, ...]:
     out = []
     for r in ev.requirements:
         if r.name == "stable" or math.isnan(r.slack):
             continue
         rel = r.slack / max(abs(r.limit), 1e-12)
-        lam = max((v for k, v in raw.multipliers.items() if k.split("[")[0].split(":")[0] == r.name),
+        lam = max((v for k, v in raw.multipliers.items() if _owner(k) == r.name),
                   default=0.0)
         if 0.0 <= rel and (rel <= ACTIVE_RTOL or lam > ACTIVE_MULTIPLIER):
             out.append(Binding(r.name, rel, lam))

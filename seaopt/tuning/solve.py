@@ -18,8 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ..check import cross_check
-from ..evaluate import Evaluation, evaluate
+from ..evaluate import Evaluation, cross_check_plants, evaluate
 from ..goals.context import Scenario, StartContext
 from ..goals.requirements import Requirements
 from ..goals.sampling import Samples
@@ -42,14 +41,18 @@ RESTARTS = 4
 TIME_LIMIT_S = TIME_LIMIT_DEFAULT
 
 
-def soft_start(problem: TuningProblem, design: Design, scenarios: tuple[Any, ...]) -> float:
-    """The worst exact normalised value of the soft goals at ``design`` (1 without soft goals)."""
-    spec = problem.spec()
+def soft_start(problem: TuningProblem, design: Design, scenarios: tuple[Any, ...],
+               variants: tuple[tuple[Any, ...], ...] = ()) -> float:
+    """The worst exact normalised value of the soft goals at ``design`` (1 without soft goals).
+
+    ``scenarios``: metrics per load on the nominal plant; ``variants``: the same per variant.
+    """
+    plants = ((problem.spec(), scenarios), *zip(problem.variant_specs(), variants, strict=True))
     worst = 1.0 if not problem.requirements.soft else 0.0
     for goal in problem.requirements:
         if goal.soft:
-            values = tuple(goal.exact(Scenario(spec, design, ld, m))
-                           for ld, m in zip(problem.loads, scenarios, strict=True))
+            values = tuple(goal.exact(Scenario(spec, design, ld, m)) for spec, metrics in plants
+                           for ld, m in zip(problem.loads, metrics, strict=True))
             worst = max(worst, float(goal.normalised_value(goal.worst(values))))
     # a start on the bound is feasible for the relaxed rows; beyond the variable's range it is clipped
     return float(np.clip(worst * 1.01, 1e-6, 1e6)) if math.isfinite(worst) else 1e6
@@ -167,8 +170,12 @@ class Tuner:
         d = Design(Kp=p.Kp, Kd=p.Kd, wc=p.wc)
         w = problem.objective.weight
         scenarios = tuple(scenario_metrics(spec, d, load, w) for load in problem.loads)
+        variants = tuple(tuple(scenario_metrics(vs, d, load, w) for load in problem.loads)
+                         for vs in problem.variant_specs())
         point = scenario_metrics(spec, d, problem.objective.design_load, w)
-        return nlp.start(StartContext(d, scenarios, point, soft_start(problem, d, scenarios)))
+        soft = soft_start(problem, d, scenarios, variants)
+        return nlp.start(StartContext(d, scenarios, point, soft,
+                                      tuple(StartContext(d, v, point, soft) for v in variants)))
 
     def solve_checked(
         self, nlp: TuningNLP, problem: TuningProblem, starts: list[np.ndarray], *, max_exchanges: int = 4,
@@ -208,14 +215,22 @@ class Tuner:
         max_refinements: int = 4,
         check: bool = True,
         restarts: int = RESTARTS,
+        warm: Design | None = None,
     ) -> TuneResult:
-        """Solve ``problem``: guess, IPOPT, exact check, exchange or refine. See :func:`tune`."""
+        """Solve ``problem``: guess, IPOPT, exact check, exchange or refine. See :func:`tune`.
+
+        ``warm``: a design IPOPT starts from as well (e.g. the last round's of a robust loop); the
+        better of its solve and the grid's start's is kept.
+        """
         if not isinstance(problem, TuningProblem):
             raise TypeError(f"`problem` must be a TuningProblem (see seaopt.load_problem), "
                             f"got {type(problem).__name__}")
         run = _Run(deadline=time.perf_counter() + self.time_limit_s)
         guess = grid_guess(problem, self.kd_of(problem), guess_shape, k=starts + restarts)
-        raw, ev = self._attempt(problem, list(guess.starts[:starts]), max_refinements, run)
+        first = list(guess.starts[:starts])
+        if warm is not None:
+            first.insert(0, GridPoint(warm.Kp, warm.Kd, warm.wc, math.nan, math.nan, False))
+        raw, ev = self._attempt(problem, first, max_refinements, run)
         tried, from_solve = starts, True
         if not _verified(raw, ev) and raw.certificate is None:
             # never report failure while an exactly feasible design is known: the start points too
@@ -238,8 +253,8 @@ class Tuner:
             if not _verified(raw, ev) and feasible and not ev.feasible:
                 ev, from_solve = min(feasible, key=lambda e: e.tuned_objective), False
         if check:  # the exact metrics are already computed: only the python-control route is new
-            ev = dataclasses.replace(ev, check=cross_check(problem.spec(), ev.design, problem.loads,
-                                                           ev.scenarios, problem.requirements.goals))
+            ev = dataclasses.replace(ev, check=cross_check_plants(problem, ev.design, ev.scenarios,
+                                                                  ev.variants))
         info = SolverInfo(
             name=f"ipopt ({self.mode})",
             return_status=raw.return_status,

@@ -25,6 +25,8 @@ class NLPStructure:
     grid: tuple[float, float, int]
     damping: Literal["at_least", "equal"]
     delay: float = 0.0  # baked into the sampled maps as the exact factor e^{-j omega T}
+    #: the plant variants, whose parameters are constants of the built maps
+    plants: tuple[Any, ...] = ()
 
     @staticmethod
     def of(problem: TuningProblem, mode: Mode, damping: str = "at_least") -> NLPStructure:
@@ -38,6 +40,7 @@ class NLPStructure:
             grid=(g.omega_min, g.omega_max, g.points),
             damping=damping,  # type: ignore[arg-type]
             delay=problem.loop_delay_s,
+            plants=problem.uncertainty.variants,
         )
 
 

@@ -1,0 +1,103 @@
+"""The gridded guess's context: every design of a guess grid on one sampled log grid.
+
+Goals evaluate their sampled metric on a :class:`GuessBatch` (:meth:`seaopt.goals.base.Goal.sampled`);
+responses, DC values and sampled margins are computed once per batch and shared.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Hashable
+from typing import Any
+
+import numpy as np
+
+from ..loop.controller import Design
+from ..loop.model import Load
+from ..loop.responses import LoopSpec, batch_response, dc_value
+from ..loop.sampled import first_crossings
+
+__all__ = ["GuessBatch"]
+
+
+class GuessBatch:
+    """Every design of a guess grid, evaluated on one log grid; responses cached per map and load.
+
+    Parameters
+    ----------
+    spec : LoopSpec
+        The loop.
+    Kp, Kd, wc : numpy.ndarray
+        One entry per design.
+    omega : numpy.ndarray
+        The sampling grid [rad/s].
+    """
+
+    def __init__(self, spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
+                 omega: np.ndarray) -> None:
+        self.spec, self.Kp, self.Kd, self.wc, self.omega = spec, Kp, Kd, wc, omega
+        self.designs = [Design(Kp=float(a), Kd=float(c), wc=float(w)) for a, c, w in zip(Kp, Kd, wc,
+        strict=True)]
+        self._cache: dict[Hashable, Any] = {}
+
+    def cached(self, key: Hashable, make: Callable[[], Any]) -> Any:
+        """``make()``, computed once per batch and then recalled by ``key``.
+
+        Goals use it for what they evaluate on the whole batch (e.g. the step responses of every
+        design), so that several goals share it.
+
+        Parameters
+        ----------
+        key : hashable
+            Names the value; a tuple starting with what it is, e.g. ``("step", "H_ry", load)``.
+        make : callable
+            Builds the value on first use.
+
+        Returns
+        -------
+        object
+            The stored value.
+        """
+        if key not in self._cache:
+            self._cache[key] = make()
+        return self._cache[key]
+
+    def response(self, name: str, load: Load | None) -> np.ndarray:
+        """``H(j omega)`` of every design, shape ``(designs, omega)``; ``load=None``: the nominal loop."""
+        return self.cached(("resp", name, load), lambda: batch_response(self.spec, name, self.Kp, self.Kd,
+                                                                        self.wc, self.omega, load))
+
+    def dc(self, name: str, load: Load | None) -> np.ndarray:
+        """Exact DC values of every design."""
+        return self.cached(("dc", name, load),
+                           lambda: np.array([dc_value(self.spec, name, d, load) for d in self.designs]))
+
+    def first_crossing(self, name: str, load: Load | None, level: np.ndarray) -> np.ndarray:
+        """First frequency where ``|H|`` crosses ``level`` (one per design), interpolated."""
+        return np.atleast_1d(first_crossings(self.omega, np.abs(self.response(name, load)), level))
+
+    def margins(self, load: Load) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Sampled PM [deg], DM [s] and the gain margin closest to 0 dB [dB] over every crossing."""
+        return self.cached(("margins", load), lambda: _sampled_margins(self.response("L", load), self.omega))
+
+
+def _sampled_margins(L: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    lm = np.log(np.abs(L))
+    n = L.shape[0]
+    pm, dm, gm = np.full(n, np.inf), np.full(n, np.inf), np.full(n, np.inf)
+    for r in range(n):
+        for i in np.flatnonzero(np.sign(lm[r, :-1]) != np.sign(lm[r, 1:])):
+            t = lm[r, i] / (lm[r, i] - lm[r, i + 1])
+            w = omega[i] * (omega[i + 1] / omega[i]) ** t
+            theta = np.angle(L[r, i]) + t * np.angle(L[r, i + 1] / L[r, i])
+            theta = (theta + math.pi) % (2 * math.pi) - math.pi
+            pm[r] = min(pm[r], 180.0 - abs(math.degrees(theta)))
+            dm[r] = min(dm[r], ((theta + math.pi) % (2 * math.pi)) / w)
+        im = L[r].imag
+        for i in np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:])):
+            t = im[i] / (im[i] - im[i + 1])
+            re = L[r, i].real + t * (L[r, i + 1].real - L[r, i].real)
+            if re < 0.0:
+                g = -20.0 * math.log10(-re)
+                gm[r] = g if abs(g) < abs(gm[r]) else gm[r]
+    return pm, dm, gm
