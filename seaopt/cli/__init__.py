@@ -29,6 +29,7 @@ from .commands import (
     run_report,
     run_tune,
 )
+from .identify import run_identify, run_measure
 from .parser import EXIT_STATUS, SEED_MAX, build_parser
 from .progress import PROGRESS_AFTER_S, PROGRESS_HEARTBEAT_S, Progress
 from .simulate import (
@@ -67,11 +68,14 @@ __all__ = [
     "run_report",
     "run_mu",
     "run_simulate",
+    "run_measure",
+    "run_identify",
 ]
 
 #: the implementation of each subcommand: parsed arguments and stage lines in, exit status out
 COMMANDS: dict[str, Callable[[argparse.Namespace, Progress], int]] = {
-    "tune": run_tune, "evaluate": run_evaluate, "report": run_report, "simulate": run_simulate, "mu": run_mu}
+    "tune": run_tune, "evaluate": run_evaluate, "report": run_report, "simulate": run_simulate, "mu": run_mu,
+    "measure": run_measure, "identify": run_identify}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -11,6 +11,7 @@ from typing import Any, NoReturn
 from ..errors import SeaoptError
 from ..loop.controller import DESIGN_RANGES
 from ..problem.budgets import TIME_LIMIT, TIME_LIMIT_DEFAULT
+from .identify import add_identify_parsers
 from .simulate import DELAY_SAMPLES_MAX, DURATION_MIN, simulate_epilog
 
 __all__ = [
@@ -213,4 +214,5 @@ def build_parser() -> argparse.ArgumentParser:
     mu.add_argument("--synthesize", action="store_true",
                     help="also run the D-K mu-synthesis of the report's section 3.2 and check its controller")
     mu.add_argument("--out", required=True, metavar="DIR", help="output directory (mu.md, mu.json, PNGs)")
+    add_identify_parsers(sub, kw, number_type, integer_type)
     return parser

@@ -266,12 +266,16 @@ class RowBuilder:
         self.dc(name, self.loads[0])  # builds the function once
         fn = self.state[f"dc:{name}"]
 
+        known: dict[float, float | None] = {}  # certificates ask at every solve: once per inertia
+
         def value(inertia: float) -> float | None:
-            values = np.array([float(fn(kp, kd, wc, inertia)) for kp, kd, wc in DC_PROBES])
-            if not np.all(np.isfinite(values)):
-                return None
-            spread = float(np.max(values) - np.min(values))
-            return float(values[0]) if spread <= 1e-12 * max(float(np.max(np.abs(values))), 1e-300) else None
+            if inertia not in known:
+                values = np.array([float(fn(kp, kd, wc, inertia)) for kp, kd, wc in DC_PROBES])
+                spread = float(np.max(values) - np.min(values))
+                scale = max(float(np.max(np.abs(values))), 1e-300)
+                fixed = bool(np.all(np.isfinite(values))) and spread <= 1e-12 * scale
+                known[inertia] = float(values[0]) if fixed else None
+            return known[inertia]
 
         return value
 

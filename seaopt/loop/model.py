@@ -20,7 +20,7 @@ field are in :mod:`seaopt.loop.ranges` and re-exported here (:data:`PLANT_RANGES
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -55,8 +55,10 @@ __all__ = [
     "Alphas",
     "alphas",
     "Actuator",
+    "ChainParams",
     "lumped_actuator",
     "three_body_actuator",
+    "three_body_polynomials",
     "loaded_plant",
     "three_body_state_space",
 ]
@@ -209,7 +211,34 @@ class Alphas:
         return [self.alpha1, self.alpha2, self.alpha3, self.alpha4]
 
 
-def alphas(p: SEAParams) -> Alphas:
+class ChainParams(Protocol):
+    """The chain's parameters as the polynomials read them: floats (:class:`SEAParams`) or symbols.
+
+    :func:`alphas`, :func:`lumped_actuator` and :func:`three_body_polynomials` use ``+`` and ``*``
+    only, so an identification can pass CasADi symbols (:mod:`seaopt.identify.model`).
+    """
+
+    @property
+    def I_m(self) -> Any:
+        """Rotor + gear inertia [kg m^2]."""
+    @property
+    def d_m(self) -> Any:
+        """Rotor + gear viscous friction [N m s/rad]."""
+    @property
+    def d_mg(self) -> Any:
+        """Gear internal damping [N m s/rad]."""
+    @property
+    def d_gl(self) -> Any:
+        """Sensor internal damping [N m s/rad]."""
+    @property
+    def k_g(self) -> Any:
+        """Gearbox stiffness [N m/rad]."""
+    @property
+    def k_b(self) -> Any:
+        """Torque-sensor stiffness [N m/rad]."""
+
+
+def alphas(p: ChainParams) -> Alphas:
     """Lumped-gearbox coefficients alpha1..alpha6 (formulation.md section 1)."""
     return Alphas(
         alpha1=p.I_m * (p.d_mg + p.d_gl),
@@ -236,11 +265,11 @@ class Actuator:
     name: str = "lumped"
 
 
-def _spring(p: SEAParams) -> Coeffs:
+def _spring(p: ChainParams) -> Coeffs:
     return [p.d_gl, p.k_b]  # tau = (k_b + d_gl s) * deflection
 
 
-def lumped_actuator(p: SEAParams) -> Actuator:
+def lumped_actuator(p: ChainParams) -> Actuator:
     """Lumped-gearbox actuator: ``P_n = (k_b + d_gl s) alpha5 / a``, ``P_ql = -(k_b + d_gl s) alpha6 / a``.
 
     Examples
@@ -287,6 +316,11 @@ def three_body_actuator(p: SEAParams, I_g: float, d_g: float = 0.0) -> Actuator:
         raise ValidationError(f"`three_body.I_g` must be < I_m = {p.I_m} kg m^2, got {I_g!r}")
     if d_g > p.d_m:
         raise ValidationError(f"`three_body.d_g` must be <= d_m = {p.d_m} N m s/rad, got {d_g!r}")
+    return three_body_polynomials(p, I_g, d_g)
+
+
+def three_body_polynomials(p: ChainParams, I_g: Any, d_g: Any = 0.0) -> Actuator:
+    """:func:`three_body_actuator` without its checks (``p``, ``I_g``, ``d_g`` may be symbols)."""
     z_m = [p.I_m - I_g, p.d_m - d_g]
     z_g = [I_g, d_g]
     s = [1.0, 0.0]

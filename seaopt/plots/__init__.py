@@ -18,6 +18,7 @@ from .dk import dk_figures as dk_figures
 from .frequency import bode_family as bode_family
 from .frequency import nyquist as nyquist
 from .goals import goal_figures as goal_figures
+from .identify import identification_bode as identification_bode
 from .landscape import objective_landscape as objective_landscape
 from .landscape import requirement_label as requirement_label
 from .mu import mu_curves as mu_curves
@@ -28,4 +29,4 @@ from .time import time_window as time_window
 
 __all__ = ["objective_landscape", "bode_family", "nyquist", "damping_rule", "save", "requirement_label",
            "time_window", "frf_overlay", "mu_curves", "uncertainty_cover", "dk_figures",
-           "goal_figures", "monte_carlo_histogram"]
+           "goal_figures", "monte_carlo_histogram", "identification_bode"]

@@ -29,12 +29,18 @@ class VariantCheck:
         """Every hard goal and stability hold."""
         return all(r.holds for r in self.requirements if not r.soft)
 
+    def scores(self) -> dict[str, tuple[float, float]]:
+        """Hard goal (and ``"stable"``) -> ``(normalised value, value)``; undefined or unstable: inf."""
+        out = {}
+        for r in self.requirements:
+            if not r.soft:
+                defined = math.isfinite(r.normalised) and not math.isnan(r.value)
+                out[r.name] = (r.normalised if defined else math.inf, r.value)
+        return out
+
     def worst_normalised(self) -> float:
         """The largest normalised value of a hard goal (<= 1: met; inf: unstable or undefined)."""
-        values = [r.normalised if r.holds or math.isfinite(r.normalised) else math.inf
-                  for r in self.requirements if not r.soft]
-        stable = next(r for r in self.requirements if r.name == "stable")
-        return math.inf if not stable.holds else max(values, default=0.0)
+        return max((n for n, _ in self.scores().values()), default=0.0)
 
 
 def evaluate_variant(problem: TuningProblem, design: Design, variant: PlantVariant) -> VariantCheck:

@@ -11,7 +11,6 @@ independent check.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -91,17 +90,6 @@ class MonteCarlo:
         return self.met / self.samples
 
 
-def _scores(check: VariantCheck) -> dict[str, tuple[float, float]]:
-    """Goal -> (normalised value, value), hard goals and stability."""
-    out = {}
-    for r in check.requirements:
-        if r.soft:
-            continue
-        norm = r.normalised if math.isfinite(r.normalised) else math.inf
-        out[r.name] = (math.inf if math.isnan(r.value) else norm, r.value)
-    return out
-
-
 def worst_case(problem: TuningProblem, design: Design, box: ParameterBox,
                local_starts: int = LOCAL_STARTS) -> WorstCase:
     """The worst point of ``box`` for every hard goal of ``problem`` at ``design``."""
@@ -109,7 +97,7 @@ def worst_case(problem: TuningProblem, design: Design, box: ParameterBox,
     seen: list[tuple[np.ndarray, dict[str, tuple[float, float]]]] = []
 
     def scores(point: np.ndarray) -> dict[str, tuple[float, float]]:
-        s = _scores(evaluate_variant(problem, design, box.variant(point)))
+        s = evaluate_variant(problem, design, box.variant(point)).scores()
         seen.append((np.array(point, dtype=float), s))
         return s
 
@@ -143,7 +131,7 @@ def monte_carlo(problem: TuningProblem, design: Design, box: ParameterBox, n: in
     checks = [evaluate_variant(problem, design, box.variant(p)) for p in points]
     normalised = np.array([c.worst_normalised() for c in checks])
     order = np.argsort(-normalised, kind="stable")[:5]
-    scores = [_scores(c) for c in checks]
+    scores = [c.scores() for c in checks]
     per_goal = {g: np.array([sc[g][0] for sc in scores]) for g in scores[0]}
     return MonteCarlo(n, int(sum(c.feasible for c in checks)), tuple(checks[i] for i in order), normalised,
                       per_goal)
