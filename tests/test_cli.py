@@ -466,3 +466,23 @@ def test_tune_text_lists_each_plant_and_the_worst_case(tmp_path):
     rc, out, _ = _run(["tune", str(_small_box_file(tmp_path, 10))])
     assert rc == 0
     assert "robust tune over the box: ROBUST" in out and "worst point of the box per hard goal" in out
+
+
+def test_a_reader_that_leaves_early_gets_no_traceback():
+    """`seaopt tune ... | head -1`: the pipe closes before the tables are written."""
+    proc = subprocess.Popen([sys.executable, "-c", "from seaopt.cli import main; raise SystemExit(main())",
+                             "tune", str(PAPER), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # the reader is gone before anything is printed
+    with proc.stderr:
+        err = proc.stderr.read().decode()
+    assert proc.wait(timeout=300) == 1
+    assert "Traceback" not in err and "BrokenPipeError" not in err, err
+
+
+def test_plot_draws_each_goal_on_each_plant(tmp_path):
+    problem = PAPER.parent / "paper_threebody.toml"
+    rc, _, err = _run(["tune", str(problem), "--plot", str(tmp_path), "--quiet"])
+    assert rc == 0, err
+    names = {p.name for p in tmp_path.glob("goal_*.png")}
+    assert {"goal_phase_margin_deg.png", "goal_phase_margin_deg_plant1.png"} <= names
+    assert "goal_effort_max_db_plant1.png" not in names  # the nominal effort is the same on every plant

@@ -165,3 +165,15 @@ def test_a_warm_start_is_solved_beside_the_grid_start(paper):
     assert (cold.solver.solves, warm.solver.solves) == (1, 2)  # the warm design is one more start
     assert warm.status == "optimal"
     assert_allclose(warm.objective, cold.objective, rtol=1e-9)
+
+
+def test_a_variant_is_held_to_the_load_friction_rule(paper):
+    from seaopt.errors import ValidationError
+    from seaopt.loop.model import Load
+
+    load = Load(I_l=0.04, d_l=0.001)  # (I_l + I_m) / d_l = 335 s on the nominal plant, 5040 s on the variant
+    objective = dataclasses.replace(paper.objective, design_load=load)
+    slow = dataclasses.replace(paper, loads=(load,), objective=objective)
+    heavy = PlantVariant(dataclasses.replace(paper.plant, I_m=5.0), 0.0, "heavy rotor")
+    with pytest.raises(ValidationError, match=r"uncertainty.variant\[0\]"):
+        dataclasses.replace(slow, uncertainty=Uncertainty((heavy,)))

@@ -10,13 +10,16 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 from collections.abc import Iterator
 from pathlib import Path
 
 from ..errors import SeaoptError, ValidationError
 from ..evaluate import evaluate
-from ..problem import load_problem
+from ..goals.view import GoalView
+from ..loop.controller import Design
+from ..problem import TuningProblem, load_problem
 from ..references import PREVIOUS_DESIGN, REPORT_DESIGN
 from ..report.text import evaluation_text, tune_text
 from ..tuning.solve import Tuner
@@ -29,6 +32,7 @@ __all__ = [
     "DESIGN_OPTIONS",
     "check_writable",
     "design_options",
+    "goal_views",
     "run_evaluate",
     "run_tune",
     "run_report",
@@ -114,8 +118,7 @@ def run_tune(args: argparse.Namespace, progress: Progress) -> int:
         path = plots.save(fig, Path(args.plot) / "landscape.png")
         progress.done(f"saved {path}")
         progress("each goal against its bound ...")
-        views = [v for goal in problem.requirements for v in goal.view(problem.spec(), result.design,
-                                                                         problem.loads)]
+        views = goal_views(problem, result.design)
         for name, figure in plots.goal_figures(views):
             progress.done(f"saved {plots.save(figure, Path(args.plot) / f'{name}.png')}")
         if robust is not None and robust.monte_carlo is not None:
@@ -123,6 +126,17 @@ def run_tune(args: argparse.Namespace, progress: Progress) -> int:
             progress.done(f"saved {plots.save(fig, Path(args.plot) / 'monte_carlo.png')}")
     ok = result.success and (robust is None or robust.status == "robust")
     return EXIT_OK if ok else EXIT_FAILED
+
+
+def goal_views(problem: TuningProblem, design: Design) -> list[GoalView]:
+    """Each goal's views on the nominal plant, then on every variant (named ``..._plant<i>``)."""
+    views = [v for goal in problem.requirements for v in goal.view(problem.spec(), design, problem.loads)]
+    for i, (spec, variant) in enumerate(zip(problem.variant_specs(), problem.uncertainty.variants,
+                                            strict=True), start=1):
+        views += [dataclasses.replace(v, name=f"{v.name}_plant{i}", title=f"{v.title} - {variant.label}")
+                  for goal in problem.requirements if goal.per_scenario
+                  for v in goal.view(spec, design, problem.loads)]
+    return views
 
 
 @contextlib.contextmanager

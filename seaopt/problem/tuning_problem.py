@@ -234,6 +234,8 @@ class TuningProblem:
                 raise ValidationError(f"`loads` must be different from each other, got {load} twice")
             seen.add(load)
             check_load_friction(self.plant, load)
+            for i, variant in enumerate(self.uncertainty.variants):  # an override may change I_m
+                check_load_friction(variant.plant, load, f"loads (with uncertainty.variant[{i}])")
         check_load_friction(self.plant, self.objective.design_load, "objective.design_load")
         plants = 1 + len(self.uncertainty.variants)
         size, hi = len(self.loads) * plants * self.grid.points, REFINEMENT * MAX_LOAD_POINTS
