@@ -26,7 +26,7 @@ __all__ = [
     "PlantMetrics",
     "Evaluation",
     "plant_scenarios",
-    "plant_checks",
+    "plant_violations",
     "cross_check_plants",
     "evaluate",
     "check_requirements",
@@ -85,12 +85,17 @@ class RequirementCheck:
 def check_goal(goal: Goal, scenarios: tuple[Scenario, ...]) -> RequirementCheck:
     """``goal`` checked exactly over ``scenarios``."""
     values = tuple(float(goal.exact(s)) for s in scenarios)
-    worst = goal.worst(values)
-    slack = goal.slack(worst)
-    holds = not math.isnan(slack) and slack >= 0.0
+    worst, slack, holds = _verdict(goal, values)
     normalised = float(goal.normalised_value(worst)) if not math.isnan(worst) else math.nan
     return RequirementCheck(goal.key, goal.sense, goal.level, worst, slack, holds, values, goal.unit,
                             goal.label, normalised, goal.soft)
+
+
+def _verdict(goal: Goal, values: tuple[float, ...]) -> tuple[float, float, bool]:
+    """``(worst value, slack, holds)`` of ``goal`` over per-scenario ``values`` (nan never holds)."""
+    worst = goal.worst(values)
+    slack = goal.slack(worst)
+    return worst, slack, not math.isnan(slack) and slack >= 0.0
 
 
 def stability_check(scenarios: tuple[ScenarioMetrics, ...]) -> RequirementCheck:
@@ -132,11 +137,23 @@ def plant_scenarios(problem: TuningProblem, spec: LoopSpec, design: Design,
                  for ld in problem.loads)
 
 
-def plant_checks(problem: TuningProblem, spec: LoopSpec, design: Design,
-                 metrics: tuple[ScenarioMetrics, ...]) -> tuple[RequirementCheck, ...]:
-    """Every goal (and stability) of ``problem`` on one plant's loop ``spec``, from its metrics per load."""
-    scenarios = tuple(Scenario(spec, design, ld, m) for ld, m in zip(problem.loads, metrics, strict=True))
-    return check_requirements(problem.requirements, scenarios)
+def plant_violations(problem: TuningProblem, ev: Evaluation, plant: int) -> tuple[str, ...]:
+    """The hard goals (and ``"stable"``) ``ev`` violates on one plant: 0 nominal, ``i`` the ``i``-th variant.
+
+    Read from the requirements' ``per_scenario`` values (nominal loads first, then each variant's),
+    so nothing is evaluated again.
+    """
+    n = len(problem.loads)
+    out = []
+    for r in ev.requirements:
+        if r.soft:
+            continue
+        values = r.per_scenario[plant * n:(plant + 1) * n]
+        holds = (all(v == 1.0 for v in values) if r.name == "stable"
+                 else _verdict(problem.requirements.get(r.name), values)[2])
+        if not holds:
+            out.append(r.name)
+    return tuple(out)
 
 
 def cross_check_plants(problem: TuningProblem, design: Design, scenarios: tuple[ScenarioMetrics, ...],

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..evaluate import Evaluation, plant_checks
+from ..evaluate import Evaluation, plant_violations
 from ..goals.bandwidth import dip_bottom
 from ..goals.context import ExchangeContext
 from ..goals.sampling import Samples, moved
@@ -83,8 +83,7 @@ def _plant_exchange(nlp: TuningNLP, problem: TuningProblem, ev: Evaluation, samp
     """The goals' exchange on one plant variant: its own samples (``plant<i>/...``), its own metrics."""
     prefix = f"plant{plant}/"
     own = Samples({name[len(prefix):]: v for name, v in samples.values.items() if name.startswith(prefix)})
-    violated = tuple(r.name for r in plant_checks(problem, spec, ev.design, scenarios)
-                     if not r.holds and not r.soft)
+    violated = plant_violations(problem, ev, plant)
     x = ExchangeContext(spec=spec, design=ev.design, loads=problem.loads,
                         design_load=problem.objective.design_load, scenarios=scenarios, violated=violated,
                         samples=own, state=nlp.plant_states[plant - 1], plant=plant)
