@@ -17,6 +17,13 @@ stability                     eigenvalues of the interconnection's A matrix (wit
 ============================  =================================================
 
 A value agrees when ``|seaopt - control| <= rtol * max(|seaopt|, |control|) + atol``.
+
+On a measured plant (:mod:`seaopt.loop.measured`) the two routes interpolate the same measured
+points differently (seaopt by cubic splines of log-magnitude and phase over ``log w``,
+python-control by a cubic spline of the real and imaginary parts over ``w``), so what the data
+show agrees only to the interpolation's resolution: ``rtol`` is at least ``h^2`` for the bandwidth
+and every goal seen on the data, with ``h`` the median gap between measured frequencies in ``log w``
+(:func:`data_rtol`; a crossing in a sparser stretch may disagree more, and the check then says so).
 """
 
 from __future__ import annotations
@@ -37,7 +44,7 @@ from .loop.responses import LoopSpec
 from .loop.sampled import expected_origin_poles, split_origin
 from .loop.systems import closed_loop_poles, map_response_function
 
-__all__ = ["Comparison", "CrossCheck", "cross_check", "merged", "TOLERANCES"]
+__all__ = ["Comparison", "CrossCheck", "cross_check", "merged", "data_rtol", "TOLERANCES"]
 
 #: core quantity -> (rtol, atol) of agreement between the two routes
 TOLERANCES: dict[str, tuple[float, float]] = {
@@ -99,10 +106,22 @@ def compare(
     return Comparison(metric, I_l, ours, theirs, gap, tol, gap <= tol)
 
 
+def data_rtol(spec: LoopSpec, load: Load) -> float:
+    """The resolution of the measured plant at ``load`` as a relative tolerance (0 without data)."""
+    if spec.measured is None:
+        return 0.0
+    return (math.log(10.0) * spec.measured.resolution(load.I_l)) ** 2
+
+
+def _on_data(tolerance: tuple[float, float], rtol: float) -> tuple[float, float]:
+    return max(tolerance[0], rtol), tolerance[1]
+
+
 def _core(spec: LoopSpec, c: ControlScenario, m: ScenarioMetrics, w0: float) -> list[Comparison]:
     I_l = c.load.I_l
+    seen = _on_data(TOLERANCES["bandwidth"], data_rtol(spec, c.load))
     out = [compare("dc_gain", I_l, m.dc_gain, c.dc(), TOLERANCES["dc_gain"]),
-           compare("bandwidth", I_l, m.bandwidth, c.bandwidth(), TOLERANCES["bandwidth"]),
+           compare("bandwidth", I_l, m.bandwidth, c.bandwidth(), seen),
            compare("w0db", I_l, m.w0db, w0, TOLERANCES["w0db"])]
     poles = closed_loop_poles(spec, c.design, c.load)
     n_origin, rest = split_origin(poles)
@@ -144,8 +163,9 @@ def cross_check(
         c = ControlScenario(spec, design, load, shared)
         comps += _core(spec, c, m, w0)
         s = Scenario(spec, design, load, m)
-        comps += [compare(g.key, load.I_l, float(g.exact(s)), float(g.control(c)), g.tolerance)
-                  for g in goals]
+        rtol = data_rtol(spec, load)
+        comps += [compare(g.key, load.I_l, float(g.exact(s)), float(g.control(c)),
+                          _on_data(g.tolerance, rtol) if g.on_data else g.tolerance) for g in goals]
     ratio = max(
         (c.discrepancy / c.tolerance if c.tolerance > 0 else (0.0 if c.agrees else math.inf)) for c in comps
     )

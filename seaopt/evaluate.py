@@ -17,6 +17,7 @@ from .goals.context import Scenario
 from .goals.requirements import Requirements
 from .loop.controller import Design
 from .loop.damping import fit_damping_rule, kd_for_damping
+from .loop.data_coverage import DataCoverage, coverage
 from .loop.metrics import MetricGrid, ScenarioMetrics, scenario_metrics
 from .loop.responses import LoopSpec
 from .problem import TuningProblem
@@ -195,6 +196,9 @@ class Evaluation:
         The metrics on each plant variant of ``problem.uncertainty`` (the requirements hold over
         the nominal scenarios and these; ``per_scenario`` lists the nominal loads first, then each
         variant's).
+    coverage : tuple of DataCoverage
+        On a measured plant (``problem.measured``): per load, the measured band, its resolution and
+        the crossings outside it; empty otherwise.
     """
 
     problem: str
@@ -206,6 +210,8 @@ class Evaluation:
     requirements: tuple[RequirementCheck, ...]
     check: CrossCheck | None = None
     variants: tuple[PlantMetrics, ...] = ()
+    #: on a measured plant: each scenario's measured band and the crossings outside it
+    coverage: tuple[DataCoverage, ...] = ()
 
     @property
     def feasible(self) -> bool:
@@ -422,4 +428,5 @@ def evaluate(
         requirements=check_requirements(problem.requirements, scenarios),
         check=cross_check_plants(problem, design, metrics, variants) if check else None,
         variants=variants,
+        coverage=() if problem.measured is None else tuple(coverage(problem.measured, m) for m in metrics),
     )

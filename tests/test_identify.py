@@ -17,10 +17,10 @@ import pytest
 from numpy.testing import assert_allclose
 
 from seaopt.errors import ProblemFileError, ValidationError
-from seaopt.identify.data import FRFData, from_frd, parse_source, read_frf_csv, write_frf_csv
 from seaopt.identify.fit import identify
 from seaopt.identify.model import plant_values, response
 from seaopt.identify.simulated import chirp_frf, quiet_spec
+from seaopt.loop.frf_data import FRFData, from_frd, parse_source, read_frf_csv, write_frf_csv
 from seaopt.loop.model import TABLE1
 
 I_G = 0.07885

@@ -45,9 +45,11 @@ def test_measure_writes_a_csv_that_says_how_to_identify_it(measured):
 
 def test_three_commands_from_data_to_a_tuned_design(measured, tmp_path):
     folder, _, loaded = measured
-    rc, out, _ = _run(["identify", f"{loaded}@0.3", "--hold", "2.5e-4", "--base", str(PAPER), "--out",
-                       str(tmp_path), "--quiet"])
+    rc, out, err = _run(["identify", f"{loaded}@0.3", "--hold", "2.5e-4", "--base", str(PAPER), "--out",
+                         str(tmp_path), "--quiet"])
     assert rc == 0 and "lumped model: IDENTIFIED" in out
+    # no data at the base's load 0.04: nothing to tune on the data, and the reason says which load
+    assert not (tmp_path / "on_data.toml").exists() and "0.04" in err and "no on_data.toml" in err
     problem = load_problem(tmp_path / "identified.toml")
     for name in ("k_b", "I_m", "d_m"):
         assert_allclose(getattr(problem.plant, name), getattr(TABLE1, name), rtol=0.02)
@@ -66,6 +68,29 @@ def test_three_commands_from_data_to_a_tuned_design(measured, tmp_path):
     true = evaluate(load_problem(PAPER), Kp=design["Kp"], Kd=design["Kd"], wc=design["wc"], check=False)
     assert true.feasible, true.violated
     assert_allclose(result["objective"], 0.029939976, rtol=0.02)
+
+
+def test_data_at_the_design_load_tune_on_the_data(tmp_path):
+    # the three commands of the README's "tuning on the data": measure, identify, tune on_data.toml
+    data = tmp_path / "bench.csv"
+    assert _run(["measure", str(PAPER), "--load", "0.04", "--out", str(data), "--quiet"])[0] == 0
+    rc, _, _ = _run(["identify", f"{data}@0.04", "--hold", "2.5e-4", "--base", str(PAPER), "--out",
+                     str(tmp_path / "fit"), "--quiet"])
+    assert rc == 0
+    problem = load_problem(tmp_path / "fit" / "on_data.toml")
+    assert problem.measured is not None and problem.measured.data[0].name.endswith("bench.csv")
+    assert problem.requirements == load_problem(PAPER).requirements
+    assert problem.loop_delay_s == 1.25e-4  # half the hold: the loop will be sampled as the data were
+    rc, out, _ = _run(["tune", str(tmp_path / "fit" / "on_data.toml"), "--json"])
+    result = json.loads(out)
+    assert rc == 0 and result["status"] == "optimal"
+    # the crossover and the bandwidth lie in the measured band; only the delay's phase crossovers do not
+    assert all(o.endswith("rad/s") and "phase crossover" in o for o in result["measured"][0]["outside"])
+    design = result["design"]
+    true = evaluate(load_problem(PAPER), Kp=design["Kp"], Kd=design["Kd"], wc=design["wc"], check=False)
+    assert true.feasible, true.violated
+    # within 2 % of the true model's optimum behind the data's hold (half a sample, 0.125 ms): 0.032246
+    assert_allclose(result["objective"], 0.0322462, rtol=0.02)
 
 
 def test_a_locked_measurement_alone_writes_no_problem(measured, tmp_path):

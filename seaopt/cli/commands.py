@@ -131,6 +131,10 @@ def run_tune(args: argparse.Namespace, progress: Progress) -> int:
 def goal_views(problem: TuningProblem, design: Design) -> list[GoalView]:
     """Each goal's views on the nominal plant, then on every variant (named ``..._plant<i>``)."""
     views = [v for goal in problem.requirements for v in goal.view(problem.spec(), design, problem.loads)]
+    if problem.measured is not None:  # the widest measured band (every load's, if they differ)
+        bands = [problem.measured.band(v) for v in problem.measured.inertias]
+        band = (min(b[0] for b in bands), max(b[1] for b in bands))
+        views = [dataclasses.replace(v, measured_band=band) if v.kind == "frequency" else v for v in views]
     for i, (spec, variant) in enumerate(zip(problem.variant_specs(), problem.uncertainty.variants,
                                             strict=True), start=1):
         views += [dataclasses.replace(v, name=f"{v.name}_plant{i}", title=f"{v.title} - {variant.label}")

@@ -11,11 +11,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import sys
 from pathlib import Path
 from typing import Any
 
-from ..errors import ValidationError
-from ..identify.data import parse_source, read_frf_csv, write_frf_csv
+from ..errors import SeaoptError, ValidationError
+from ..loop.frf_data import parse_source, read_frf_csv, write_frf_csv
 from ..loop.model import TABLE1
 from ..problem import load_problem
 from .commands import EXIT_FAILED, EXIT_OK, check_writable
@@ -138,6 +140,7 @@ def run_identify(args: argparse.Namespace, progress: Progress) -> int:
                                delay_s=args.delay, starts=args.starts)
     chosen = choose(fits)
     out = Path(args.out)
+    written = [out / "identify.json", out / "bode.png"]
     record = json.dumps(identification_dict(fits, chosen), indent=1, allow_nan=False)
     (out / "identify.json").write_text(record)
     plots.save(plots.identification_bode(data, fits), out / "bode.png")
@@ -149,10 +152,31 @@ def run_identify(args: argparse.Namespace, progress: Progress) -> int:
         path = out / "identified.toml"
         path.write_text(text, encoding="utf-8")
         load_problem(path)  # what is written must load
+        written.append(path)
+        written += _on_data(fits[chosen], args, sources, out)
     if args.json:
         print(record)
     else:
         print(identification_text(fits, chosen))
-    progress.done(f"wrote {out / 'identify.json'}, {out / 'bode.png'}"
-                  + (f", {out / 'identified.toml'}" if chosen else ""))
+    progress.done("wrote " + ", ".join(str(p) for p in written))
     return EXIT_OK if chosen is not None else EXIT_FAILED
+
+
+def _on_data(ident: Any, args: argparse.Namespace, sources: list[tuple[str, float | None]],
+             out: Path) -> list[Path]:
+    """``on_data.toml``: tuned on the measurements themselves, when they cover the base's loads."""
+    from ..identify.problem_text import on_data_problem
+
+    frf = [os.path.relpath(Path(s).resolve(), out.resolve()) + ("" if load is None else f"@{load!r}")
+           for s, load in sources]
+    base = Path(args.base).read_text(encoding="utf-8") if args.base else None
+    path = out / "on_data.toml"
+    delay = args.delay + 0.5 * args.hold
+    path.write_text(on_data_problem(ident, "on_data", frf, base, delay), encoding="utf-8")
+    try:
+        load_problem(path)
+    except SeaoptError as err:  # e.g. the base's design load was not measured
+        path.unlink()
+        print(f"seaopt: no on_data.toml (tuning on the data): {err}", file=sys.stderr)
+        return []
+    return [path]

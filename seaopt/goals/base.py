@@ -88,6 +88,9 @@ class Goal:
     tolerance: ClassVar[tuple[float, float]]
     #: ``False`` for a goal that does not depend on the load (evaluated once, reported per scenario)
     per_scenario: ClassVar[bool] = True
+    #: ``False`` for a goal a measured plant cannot show (poles, step responses, ``H_qly``): on a
+    #: measured plant (:mod:`seaopt.loop.measured`) it is evaluated on the fitted model
+    on_data: ClassVar[bool] = True
     #: problem-file keys in ``[requirements]`` that are options of this goal (e.g. ``disk_skew``)
     option_keys: ClassVar[tuple[str, ...]] = ()
     #: the level ``key = true`` stands for (``None``: the goal takes numbers only)

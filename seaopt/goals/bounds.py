@@ -210,11 +210,11 @@ class FrequencyBounds(Goal):
                            lambda name: response_function(s.spec, name, s.design, s.load))[0]
 
     def control(self, c: ControlScenario) -> float:
-        from ..loop.systems import map_response_function
+        from ..loop.measured_systems import map_function
 
         worst = -math.inf
         for b in self.bounds_list:
-            h = map_response_function(c.spec, b.map_name, c.design, c.load)
+            h = map_function(c.spec, b.map_name, c.design, c.load)
             worst = max(worst, refined_max(_excess(h, b), b.points(DENSE)))
             if b.weighted:
                 re = h(np.array([EPS_DC, 2.0 * EPS_DC])).real

@@ -28,10 +28,11 @@ import control as ct
 import numpy as np
 
 from ..loop.controller import Design
+from ..loop.measured_systems import loop_gain, map_function
 from ..loop.model import Load
 from ..loop.responses import LoopSpec
 from ..loop.sampled import first_crossings
-from ..loop.systems import channel_response, closed_loop, loop_gain_system
+from ..loop.systems import channel_response, closed_loop
 
 __all__ = ["ControlScenario", "RANGE", "DENSE", "EPS_DC", "first_dense_crossing", "hinf_norm", "peak_of",
            "refined_max", "map_peak"]
@@ -144,7 +145,7 @@ class ControlScenario:
         return self.cached("margins", self._margins)
 
     def _margins(self) -> tuple[float, float, float]:
-        L = loop_gain_system(self.spec, self.design, self.load)
+        L = loop_gain(self.spec, self.design, self.load)  # on a measured plant: an FRD of the data
         with np.errstate(all="ignore"):  # its polynomial route can overflow for high orders: then the
             margins = ct.stability_margins(L, returnall=True)  # values disagree and the check says so
         gm, pm, _, wpc, wgc, _ = (np.atleast_1d(v) for v in margins)
@@ -171,6 +172,9 @@ class ControlScenario:
             return self.cached(f"hinf:nominal:{out}/{inp}",
                              lambda: hinf_norm(closed_loop(self.spec, self.design, None), out, inp),
                              shared=True)
+        if self.spec.measured is not None:
+            name = {("y", "r"): "H_ry", ("y", "d"): "H_dy", ("u", "r"): "H_ru"}[(out, inp)]
+            return self.cached(f"hinf:{out}/{inp}", lambda: map_peak(self.spec, self.design, self.load, name))
         return self.cached(f"hinf:{out}/{inp}", lambda: hinf_norm(self.closed_loop(), out, inp))
 
     def bandwidth(self) -> float:
@@ -182,6 +186,9 @@ class ControlScenario:
         level = abs(dc) / math.sqrt(2.0)
         if abs(dc) <= 1e-9:
             return math.nan
+        if self.spec.measured is not None:
+            h = map_function(self.spec, "H_ry", self.design, self.load)
+            return first_dense_crossing(lambda w: np.abs(h(w)), level)
         cl = self.closed_loop()
         if self.spec.delay > 0.0:  # the polynomial margin route is ill-conditioned with the Pade block
             return first_dense_crossing(lambda w: np.abs(channel_response(cl, "y", "r", w)), level)
@@ -216,9 +223,10 @@ def peak_of(h: Callable[[np.ndarray], np.ndarray], dc: float, grid: np.ndarray =
 
 
 def map_peak(spec: LoopSpec, design: Design, load: Load | None, name: str) -> float:
-    """``sup |H|`` of one map through the block-diagram systems (DC by Richardson extrapolation)."""
-    from ..loop.systems import map_response_function
+    """``sup |H|`` of one map through the block-diagram systems (DC by Richardson extrapolation).
 
-    h = map_response_function(spec, name, design, load)
+    On a measured plant the maps that see it are closed around the data (:mod:`seaopt.loop.measured_systems`).
+    """
+    h = map_function(spec, name, design, load)
     re = h(np.array([EPS_DC, 2.0 * EPS_DC])).real
     return peak_of(h, float((4.0 * re[0] - re[1]) / 3.0))

@@ -41,6 +41,8 @@ __all__ = ["Passive"]
 class Passive(Goal):
     """The interaction port is passive (``cos(arg Z_p) >= level``) over a band [-]."""
 
+    on_data: ClassVar[bool] = False  # the fitted model's poles / step / H_qly, never the data's
+
     band: tuple[float, float] = (0.0, math.inf)
 
     key: ClassVar[str] = "passive"

@@ -67,6 +67,8 @@ def pole_window(poles: np.ndarray, edge: float) -> tuple[float, float, float, fl
 class PoleGoal(Goal):
     """A bound on every closed-loop pole of every scenario (subclasses state which)."""
 
+    on_data: ClassVar[bool] = False  # the fitted model's poles / step / H_qly, never the data's
+
     sense: ClassVar[Sense] = "min"
     # both routes find simple roots to ~1e-11 relative (np.roots of chi against the eigenvalues of
     # the block diagram; measured worst 1e-11 over 300 random designs and loads)

@@ -56,6 +56,8 @@ def chains(b: RowBuilder, name: str) -> list[StepChain]:
 class StepGoal(Goal):
     """A metric of the unit-step response of one map (subclasses name the map and the metric)."""
 
+    on_data: ClassVar[bool] = False  # the fitted model's poles / step / H_qly, never the data's
+
     sense: ClassVar[Sense] = "max"
     #: ``"H_ry"`` (reference step) or ``"H_dy"`` (input-disturbance step)
     map_name: ClassVar[str] = "H_ry"

@@ -110,6 +110,9 @@ class GoalView:
         limit is drawn for reference and the curves are not shaded).
     window : tuple of float or None
         ``(x_lo, x_hi, y_lo, y_hi)`` that shows the points and the boundary (pole maps).
+    measured_band : tuple of float or None
+        ``(w_lo, w_hi)`` [rad/s] of a measured plant's data (shaded on a frequency axis; beyond it
+        the curves are the fitted model's).
     """
 
     name: str
@@ -125,6 +128,7 @@ class GoalView:
     regions: tuple[Region, ...] = ()
     verdict: Literal["curves", "points"] = "curves"
     window: tuple[float, float, float, float] | None = None
+    measured_band: tuple[float, float] | None = None
 
     def curve_violations(self) -> tuple[np.ndarray, ...]:
         """Per curve, where it breaks the limit (bool per sample; all false if the points decide).

@@ -1,6 +1,7 @@
 """From the bench: measured frequency responses, and the SEA's parameters fitted to them.
 
-- :mod:`~seaopt.identify.data` - :class:`FRFData` and its CSV format (read, write, python-control);
+- :mod:`seaopt.loop.frf_data` (physics layer, beside the measured plant a problem can be tuned on) -
+  :class:`FRFData` and its CSV format (read, write, python-control);
 - :mod:`~seaopt.identify.model` - the plant responses the fit evaluates, symbolic in the parameters;
 - :mod:`~seaopt.identify.fit` - :func:`identify`: weighted nonlinear least squares in CasADi/IPOPT,
   multi-start, standard errors and the directions the data cannot see;

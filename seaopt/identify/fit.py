@@ -33,8 +33,8 @@ import numpy as np
 from scipy.stats import qmc
 
 from ..errors import ValidationError
+from ..loop.frf_data import FRFData
 from ..loop.model import SEAParams
-from .data import FRFData
 from .model import DEFAULT_FREE, FIELDS, MODELS, RANGES, log_bounds, plant_values, response
 
 __all__ = ["Estimate", "Identification", "identify", "STARTS", "UNSEEN_RTOL", "UNSEEN_LOG_SE",

@@ -17,7 +17,7 @@ from ..loop.variants import BOX_FIELDS
 from .fit import Identification
 from .model import RANGES
 
-__all__ = ["identified_problem"]
+__all__ = ["identified_problem", "on_data_problem"]
 
 _HEADER = re.compile(r"^\s*\[\[?\s*([\w.-]+)\s*\]\]?\s*(#.*)?$")
 _NAME = re.compile(r"^\s*name\s*=")
@@ -104,4 +104,55 @@ def identified_problem(ident: Identification, name: str, sources: list[str], bas
         body += ["", "[[uncertainty.variant]]  # the identified three-body plant, beside the lumped model",
                  'model = "three_body"', f"I_g = {ident.I_g!r}  # gear inertia [kg m^2], identified",
                  'label = "identified three-body"']
+    return "\n".join(head + body).rstrip() + "\n"
+
+
+def _with_delay(lines: list[str], delay_s: float) -> list[str]:
+    """``lines`` with ``[controller] loop_delay_s = delay_s`` (replacing any the base gives)."""
+    setting = f"loop_delay_s = {delay_s!r}  # the data's delay and half their hold: the loop is sampled alike"
+    out, inside, placed = [], False, False
+    for line in lines:
+        header = _HEADER.match(line)
+        if header:
+            inside = header.group(1) == "controller"
+        if inside and re.match(r"^\s*loop_delay_s\s*=", line):
+            continue
+        out.append(line)
+        if header and inside:
+            out.append(setting)
+            placed = True
+    return out if placed else [*out, "", "[controller]", setting]
+
+
+def on_data_problem(ident: Identification, name: str, frf: list[str], base_text: str | None,
+                    delay_s: float = 0.0) -> str:
+    """The TOML text of a problem tuned on the measured responses themselves (``[plant] frf``).
+
+    Parameters
+    ----------
+    ident : Identification
+        The fit (``"identified"``): its lumped plant is the DOB's model and stands for the plant
+        where the data cannot (poles, DC values, step responses, ``H_qly``).
+    name : str
+        The new problem's name.
+    frf : list of str
+        The measurements as ``plant.frf`` entries (``"FILE"`` or ``"FILE@I_l"``, relative to the
+        written file); the loads are theirs.
+    base_text : str or None
+        A problem file whose other tables are kept (without ``[plant]``, ``[loads]`` and
+        ``[uncertainty]``: the data are the scenarios).
+    delay_s : float
+        The delay [s] the data carry (a known delay plus half a zero-order hold's sample time),
+        written as ``[controller] loop_delay_s``: the controller will run sampled as the
+        measurement was, and the model then agrees with the data beyond their band and in the
+        goals the data cannot show; 0: the base's own.
+    """
+    if ident.plant is None:
+        raise ValueError(f"no plant to write: the identification is {ident.status}")
+    head = [f"# tuned on the measured responses {', '.join(frf)}; the DOB implements the {ident.model} fit "
+            f"(misfit {ident.misfit_db:.3g} dB, {ident.misfit_deg:.3g} deg RMS)", f'name = "{name}"', ""]
+    listed = ", ".join(f'"{f}"' for f in frf)
+    body = [*_plant_table(ident.plant, ident), f"frf = [{listed}]  # measured responses: the scenarios", ""]
+    rest = _without(base_text, ("plant", "loads", "uncertainty")) if base_text is not None else []
+    body += _with_delay(rest, delay_s) if delay_s > 0.0 else rest
     return "\n".join(head + body).rstrip() + "\n"

@@ -3,7 +3,7 @@
 :func:`chirp_frf` drives the simulator (:func:`seaopt.timedomain.simulate.simulate`) in open loop
 with the report's chirp as motor-torque command, with its noise model (input noise on the motor
 torque, measurement noise on the torque sensor) and, if asked, Coulomb friction, and returns the
-frequency response on the chirp band as :class:`~seaopt.identify.data.FRFData`: band-averaged
+frequency response on the chirp band as :class:`~seaopt.loop.frf_data.FRFData`: band-averaged
 over the whole record with its standard error (``method="bands"``, default;
 :func:`seaopt.identify.estimate.band_frf`), or Welch's H1 ``S_ry / S_rr`` with its coherence
 (``"welch"``; :func:`seaopt.timedomain.frf.frf_estimate`). Welch's 4 s segments blur the first
@@ -20,17 +20,16 @@ from __future__ import annotations
 import dataclasses
 
 from ..errors import ValidationError
+from ..loop.frf_data import FRFData
+from ..loop.measured import LOCKED_I_L
 from ..loop.model import Load, SEAParams
 from ..timedomain.frf import frf_coherence, frf_estimate
 from ..timedomain.signals import CHIRP_AMPLITUDE, CHIRP_BAND_HZ, chirp, time_grid
 from ..timedomain.simulate import SimulationSpec, simulate
-from .data import FRFData
 from .estimate import band_frf
 
 __all__ = ["chirp_frf", "quiet_spec", "LOCKED_I_L", "CHIRP_S"]
 
-#: the load inertia standing for a locked load in a simulation [kg m^2] (the largest allowed)
-LOCKED_I_L = 1e5
 #: the chirp's duration [s] (the report's)
 CHIRP_S = 200.0
 

@@ -25,6 +25,7 @@ import cmath
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import casadi as ca
@@ -32,6 +33,7 @@ import numpy as np
 
 from .controller import Design, QFilter, check_proper, feedforward_gain
 from .cx import Cx
+from .measured import Correction, MeasuredPlant
 from .model import Actuator, Load, check_nonnegative, loaded_plant
 from .poly import Leading, polymul, polyval
 
@@ -75,12 +77,17 @@ class LoopSpec:
         ``P(s) e^{-sT}`` (the input disturbance enters before the delay). Exact on a
         frequency grid (the factor ``e^{-j omega T}``; no Pade approximation is needed
         there); the python-control cross-check uses a high-order Pade block.
+    measured : MeasuredPlant or None
+        Measured responses of the loaded plant (:mod:`seaopt.loop.measured`): the maps then see
+        the measured ``P e^{-sT}`` at each measured load, ``actuator`` standing for it where data
+        cannot (``H_qly``, DC limits, poles, state space).
     """
 
     actuator: Actuator
     nominal: Actuator
     filt: QFilter
     delay: float = 0.0
+    measured: MeasuredPlant | None = None
 
     def __post_init__(self) -> None:
         check_proper(self.filt, self.nominal)
@@ -90,6 +97,11 @@ class LoopSpec:
     def lam(self) -> float:
         """Feedforward gain ``lambda = 1 / P_n(0)``."""
         return feedforward_gain(self.nominal)
+
+    @cached_property
+    def correction(self) -> Correction | None:
+        """``measured / model`` of the measured plant (``None`` without one)."""
+        return None if self.measured is None else self.measured.correction(self.actuator, self.delay)
 
 
 @dataclass(frozen=True)
@@ -155,16 +167,21 @@ def factor_polynomials(
     )
 
 
-def evaluate_factors(polys: FactorPolynomials, ratio: Ratio, delay: Any = None) -> Factors:
+def evaluate_factors(polys: FactorPolynomials, ratio: Ratio, delay: Any = None,
+                     measured: Any = None) -> Factors:
     """:class:`Factors` with ``ratio(num, den)`` turning ``polys`` into values.
 
     ``delay`` is the value of ``e^{-sT}`` in the same arithmetic (``None``: no delay); it
     multiplies the plant as the controller sees it, never the model ``P_n`` inside the DOB.
+    ``measured`` is the value of ``R = measured / model`` (:class:`seaopt.loop.measured.Correction`),
+    which multiplies the loaded plant alone (``None``: the model is the plant).
     """
     Pn = ratio(*polys.Pn)
     P, Pact = (Pn, Pn) if polys.nominal else (ratio(*polys.P), ratio(*polys.Pact))
     if delay is not None:
         P, Pact = P * delay, Pact * delay
+    if measured is not None and not polys.nominal:
+        P = P * measured
     return Factors(
         P=P,
         Pn=Pn,
@@ -185,6 +202,7 @@ def build_factors(
     wc: Any,
     load: tuple[Any, Any] | None,
     delay: Any = None,
+    measured: Any = None,
 ) -> Factors:
     """Assemble :class:`Factors` with ``ratio(num, den)`` turning polynomials into values.
 
@@ -192,7 +210,7 @@ def build_factors(
     ``delay`` is the value of ``e^{-sT}`` in the same arithmetic (``None``: no delay); it
     multiplies the plant as the controller sees it, never the model ``P_n`` inside the DOB.
     """
-    return evaluate_factors(factor_polynomials(spec, Kp, Kd, wc, load), ratio, delay)
+    return evaluate_factors(factor_polynomials(spec, Kp, Kd, wc, load), ratio, delay, measured)
 
 
 def return_difference(f: Factors) -> Any:
@@ -315,14 +333,17 @@ def response_function(
     """
     fn = _check_map(name)
     polys = factor_polynomials(spec, design.Kp, design.Kd, design.wc, _load_pair(load))
+    correction = None if load is None else spec.correction
+    inertia = 0.0 if load is None else load.I_l
 
     def response(omega: np.ndarray) -> np.ndarray:
         w = np.asarray(omega, dtype=float)
         if w.size == 1 and math.isfinite(float(w.flat[0])) and float(w.flat[0]) != 0.0:
             s1 = 1j * float(w.flat[0])
             delay1 = cmath.exp(-spec.delay * s1) if spec.delay > 0.0 else None
+            r1 = None if correction is None else complex(correction.at(w.reshape(1), inertia)[0])
             try:
-                f1 = evaluate_factors(polys, lambda num, den: polyval(num, s1) / polyval(den, s1), delay1)
+                f1 = evaluate_factors(polys, lambda num, den: polyval(num, s1) / polyval(den, s1), delay1, r1)
                 return np.full(w.shape, complex(fn(f1)))
             except ZeroDivisionError:  # a pole exactly there: numpy's inf/nan, as on any grid
                 pass
@@ -331,7 +352,8 @@ def response_function(
         def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
             return polyval(num, s) / polyval(den, s) + 0.0 * s
 
-        return np.asarray(fn(evaluate_factors(polys, ratio, _delay(spec, s))), dtype=complex)
+        r = None if correction is None else correction.at(w, inertia)
+        return np.asarray(fn(evaluate_factors(polys, ratio, _delay(spec, s), r)), dtype=complex)
 
     return response
 
@@ -361,7 +383,8 @@ def batch_response(
     def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
         return polyval(num, s) / polyval(den, s) + 0.0 * s
 
-    f = build_factors(spec, ratio, col[0], col[1], col[2], _load_pair(load), _delay(spec, s))
+    corr = None if load is None or spec.correction is None else spec.correction.at(s.imag, load.I_l)
+    f = build_factors(spec, ratio, col[0], col[1], col[2], _load_pair(load), _delay(spec, s), corr)
     return np.broadcast_to(np.asarray(fn(f), dtype=complex), (col[0].shape[0], s.shape[1]))
 
 
@@ -386,7 +409,8 @@ def casadi_map(spec: LoopSpec, name: str, nominal: bool = False) -> ca.Function:
         return cx_polyval(num, s) / cx_polyval(den, s)
 
     delay = Cx(ca.cos(w * spec.delay), -ca.sin(w * spec.delay)) if spec.delay > 0.0 else None
-    f = build_factors(spec, ratio, Kp, Kd, wc, None if nominal else (I_l, d_l), delay)
+    corr = None if nominal or spec.correction is None else spec.correction.cx(w, I_l)
+    f = build_factors(spec, ratio, Kp, Kd, wc, None if nominal else (I_l, d_l), delay, corr)
     h = Cx.lift(fn(f))
     return ca.Function(
         name, [w, Kp, Kd, wc, I_l, d_l], [h.re, h.im],

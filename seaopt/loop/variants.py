@@ -54,7 +54,7 @@ class PlantVariant:
     def spec(self, nominal: LoopSpec) -> LoopSpec:
         """``nominal``'s loop (its DOB model, filter and delay) driving this plant."""
         act = (three_body_actuator(self.plant, self.I_g) if self.I_g > 0.0 else lumped_actuator(self.plant))
-        return dataclasses.replace(nominal, actuator=act)
+        return dataclasses.replace(nominal, actuator=act, measured=None)  # a variant is a model
 
 
 @dataclass(frozen=True)

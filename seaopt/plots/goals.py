@@ -65,6 +65,8 @@ def goal_figures(views: Sequence[GoalView]) -> list[tuple[str, Figure]]:
 
 
 def _over_axis(ax: Axes, view: GoalView, colours: Sequence[object]) -> None:
+    if view.measured_band is not None and view.kind == "frequency":
+        ax.axvspan(*view.measured_band, color="0.92", zorder=0, label="measured band (else the fitted model)")
     for curve, colour in zip(view.curves, colours[: len(view.curves)], strict=True):
         ax.plot(curve.x, curve.y, color=colour, label=curve.label)
     if view.limit is not None:

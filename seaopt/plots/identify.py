@@ -7,8 +7,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..identify.data import FRFData
 from ..identify.fit import Identification
+from ..loop.frf_data import FRFData
 from ._common import load_matplotlib, magnitude_db
 
 if TYPE_CHECKING:

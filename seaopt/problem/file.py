@@ -164,7 +164,7 @@ def load_problem(path: str | os.PathLike[str]) -> TuningProblem:
         raise ProblemFileError(f"{p}{f', line {long}' if long else ''}: not valid TOML: an integer "
                                f"literal of more than 4300 digits{what}") from err
     try:
-        return problem_from_dict(data, default_name=p.stem)
+        return problem_from_dict(data, default_name=p.stem, base=p.parent)
     except SeaoptError as err:  # the same error, now saying where in which file
         message = str(err)
         raise type(err)(f"{_where(p, text, message)}: {message}") from err

@@ -9,7 +9,9 @@ Every error is one line naming the field and what is allowed: a wrong type or an
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -17,6 +19,8 @@ import numpy as np
 from ..errors import ProblemFileError, SeaoptError, ValidationError
 from ..goals.requirements import Requirements, goal_class
 from ..loop.controller import DESIGN_RANGES, QFilter
+from ..loop.frf_data import parse_source, read_frf_csv
+from ..loop.measured import SAME_LOAD_RTOL, MeasuredPlant
 from ..loop.model import LOAD_RANGES, PLANT_RANGES, Load, ParamRange, SEAParams, log_spaced_loads, short
 from .budgets import (
     DAMPING_RATIO,
@@ -226,7 +230,38 @@ def _design_load(given: Any, loads: tuple[Load, ...]) -> Load:
     )
 
 
-def problem_from_dict(data: Mapping[str, Any], default_name: str = "problem") -> TuningProblem:
+def _measured(plant_t: dict[str, Any], loads_t: dict[str, Any], base: Path) -> MeasuredPlant | None:
+    """``plant.frf``: measured responses (``"FILE"`` load locked, ``"FILE@0.3"`` at a known load)."""
+    if "frf" not in plant_t:
+        return None
+    names = plant_t.pop("frf")
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        raise ProblemFileError(f"`plant.frf` must be a list of file names (\"FILE\" or \"FILE@I_l\"), "
+                               f"got {shown(names)}")
+    if len(names) > MAX_LOADS:
+        raise ValidationError(f"`plant.frf` must name at most {MAX_LOADS} files, got {len(names)}")
+    data = []
+    for text in names:
+        name, inertia = parse_source(text)
+        path = Path(name) if Path(name).is_absolute() else base / name
+        data.append(read_frf_csv(path, inertia))
+    return MeasuredPlant(tuple(data), _number("loads", "d_l", loads_t.get("d_l", 0.0)))
+
+
+def _measured_loads(measured: MeasuredPlant, loads_t: dict[str, Any], points: int) -> tuple[Load, ...]:
+    """The measured configurations are the loads; a given ``loads`` table must list the same ones."""
+    if not ({"I_l", "I_l_min", "I_l_max", "count"} & set(loads_t)):
+        return tuple(Load(I_l=v, d_l=measured.d_l) for v in measured.inertias)
+    loads = _loads(loads_t, points)
+    unused = [v for v in measured.inertias if not any(abs(ld.I_l - v) <= SAME_LOAD_RTOL * v for ld in loads)]
+    if unused:
+        raise ValidationError(f"`loads.I_l` must list every load of `plant.frf` (or be left out), "
+                              f"missing {unused[0]:.6g} kg m^2")
+    return loads
+
+
+def problem_from_dict(data: Mapping[str, Any], default_name: str = "problem",
+                      base: str | os.PathLike[str] | None = None) -> TuningProblem:
     """Build a :class:`TuningProblem` from the parsed contents of a problem file.
 
     Parameters
@@ -235,6 +270,8 @@ def problem_from_dict(data: Mapping[str, Any], default_name: str = "problem") ->
         The tables of a problem file, as :func:`tomllib.loads` returns them.
     default_name : str
         Name of the problem when ``data`` has no ``name``.
+    base : path-like or None
+        The directory the file names of ``plant.frf`` are relative to (default: the current one).
 
     Raises
     ------
@@ -268,7 +305,8 @@ def problem_from_dict(data: Mapping[str, Any], default_name: str = "problem") ->
     name = data.get("name", default_name)
     if not isinstance(name, str):
         raise ProblemFileError(f"`name` must be a string, got {shown(name)}")
-    plant_t = _take(_table(data, "plant"), "plant", set(SEAParams.field_names()))
+    plant_t = _take(dict(_table(data, "plant")), "plant", {*SEAParams.field_names(), "frf"})
+    measured = _measured(plant_t, _table(data, "loads"), Path(base) if base is not None else Path.cwd())
     missing = [n for n in SEAParams.field_names() if n not in plant_t and n != "d_cm"]
     if missing:
         raise ProblemFileError(f"`plant.{missing[0]}` is required")
@@ -278,7 +316,8 @@ def problem_from_dict(data: Mapping[str, Any], default_name: str = "problem") ->
     # the file's budgets, before the loads are made (a Grid alone accepts REFINEMENT times more)
     points = integer_in("grid", "points", points, 10, MAX_GRID_POINTS,
                         estimate_text(1, points) if over_limit(points, MAX_GRID_POINTS) else "")
-    loads = _loads(_table(data, "loads"), points)
+    loads_t = _table(data, "loads")
+    loads = _loads(loads_t, points) if measured is None else _measured_loads(measured, loads_t, points)
     if not loads:
         raise ValidationError("`loads.I_l` must hold at least one load inertia [kg m^2], got []")
     uncertainty = uncertainty_from_table(_table(data, "uncertainty"), plant)
@@ -324,4 +363,5 @@ def problem_from_dict(data: Mapping[str, Any], default_name: str = "problem") ->
             points=points,
         ),
         uncertainty=uncertainty,
+        measured=measured,
     )

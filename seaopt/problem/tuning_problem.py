@@ -16,6 +16,7 @@ import numpy as np
 from ..errors import ValidationError
 from ..goals.requirements import Requirements
 from ..loop.controller import KD_MAX, KP_MAX, WC_MAX, WC_MIN, QFilter, check_proper
+from ..loop.measured import MeasuredPlant
 from ..loop.model import Load, ParamRange, SEAParams, check_load_friction, lumped_actuator, short
 from ..loop.responses import LoopSpec
 from .budgets import (
@@ -196,6 +197,10 @@ class TuningProblem:
         the nominal one and the variants of ``uncertainty``.
     uncertainty : Uncertainty
         Plant variants tuned and checked beside the nominal plant, and a box to search.
+    measured : MeasuredPlant or None
+        Measured responses of the plant, one per load of ``loads`` (:mod:`seaopt.loop.measured`):
+        the frequency-response goals see the data, ``plant`` stays the DOB's model and stands for
+        the plant where data cannot (poles, DC values, step responses, ``H_qly``).
 
     Raises
     ------
@@ -217,9 +222,11 @@ class TuningProblem:
     objective: Objective = field(default_factory=Objective)
     grid: Grid = field(default_factory=Grid)
     uncertainty: Uncertainty = field(default_factory=Uncertainty)
+    measured: MeasuredPlant | None = None
 
     def __post_init__(self) -> None:
         self._check_types()
+        self._check_measured()
         self._objective_goals()
         if not self.loads:
             raise ValidationError("`loads` must hold at least one load inertia")
@@ -292,10 +299,23 @@ class TuningProblem:
             if not isinstance(load, Load):
                 raise TypeError(f"`TuningProblem.loads` must hold Load objects, got {type(load).__name__}")
 
+    def _check_measured(self) -> None:
+        m = self.measured
+        if m is None:
+            return
+        if not isinstance(m, MeasuredPlant):
+            raise TypeError(f"`TuningProblem.measured` must be a MeasuredPlant, got {type(m).__name__}")
+        for load in self.loads:
+            if m.index(load.I_l) is None or load.d_l != m.d_l:
+                listed = ", ".join(f"{v:.6g}" for v in m.inertias)
+                raise ValidationError(f"`loads`: every load needs a measured response in `plant.frf` "
+                                      f"(measured I_l: {listed} kg m^2, d_l = {m.d_l:g}), got I_l = "
+                                      f"{load.I_l:.6g}, d_l = {load.d_l:g}")
+
     def spec(self) -> LoopSpec:
-        """Loop structure: lumped plant controlled with the lumped model inside the DOB."""
+        """Loop structure: the plant (measured, or the lumped model), the lumped model in the DOB."""
         act = lumped_actuator(self.plant)
-        return LoopSpec(act, act, self.filt, self.loop_delay_s)
+        return LoopSpec(act, act, self.filt, self.loop_delay_s, self.measured)
 
     def variant_specs(self) -> tuple[LoopSpec, ...]:
         """The loop of every plant variant (the same controller and DOB model, another plant)."""

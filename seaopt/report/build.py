@@ -35,6 +35,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ..errors import ValidationError
 from ..evaluate import evaluate, json_number, scenario_dict
 from ..loop.controller import NO_DOB
 from ..loop.damping import kd_for_damping
@@ -74,7 +75,17 @@ def compute_report(
     """Tune, evaluate and compare every controller of the report (no files written).
 
     ``time_domain=None`` skips the simulations (:func:`compute_time_domain`).
+
+    Raises
+    ------
+    ValidationError
+        For a problem tuned on measured responses (``plant.frf``): the report's studies (seven
+        loads, the robust variant, mu, the time domain) are about a model.
     """
+    if problem.measured is not None:
+        raise ValidationError("`plant.frf`: seaopt report studies the model at loads and plants the data "
+                              "do not cover; tune a measured problem with seaopt tune, or leave out `frf` to "
+                              "report on its fitted model")
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     tuner = Tuner()

@@ -75,7 +75,8 @@ def evaluation_text(ev: Evaluation) -> str:
         "load (DOB integrator cancelling the load's zero)."
     )
     obj = f"objective (report eq. 14) at I_l = {ev.design_point.I_l:g}: {ev.objective:.6g} s/rad"
-    parts = [head, scen, *([plants_text(ev)] if ev.variants else []), reqs, f"{obj}\n{verdict}"]
+    extra = [*([plants_text(ev)] if ev.variants else []), *([data_text(ev)] if ev.coverage else [])]
+    parts = [head, scen, *extra, reqs, f"{obj}\n{verdict}"]
     if ev.check is not None:
         parts.append(check_text(ev.check))
     return "\n\n".join(parts + [origin])
@@ -95,6 +96,21 @@ def plants_text(ev: Evaluation) -> str:
     rows += [_worst_row(v.label, v.scenarios) for v in ev.variants]
     return "per plant, worst over the loads:\n" + format_table(
         ["plant", "stable", "PM deg", "DM ms", "GM dB", "w_b rad/s"], rows)
+
+
+def data_text(ev: Evaluation) -> str:
+    """What the measured responses show, per load (empty without a measured plant)."""
+    if not ev.coverage:
+        return ""
+    rows = [[c.I_l, c.name, f"{c.band[0]:.4g} .. {c.band[1]:.4g}",
+             f"{c.points_per_decade[0]:.4g} ({c.points_per_decade[1]:.3g} at the widest gap)",
+             "; ".join(c.outside) or "-"] for c in ev.coverage]
+    return ("measured plant: margins, crossovers, bandwidth, peaks and bounds are the measured responses', "
+            "interpolated in log-magnitude and phase by cubic splines through the measured points (beyond "
+            "the band: the fitted model rescaled at the band's end); poles, stability, DC values, H_qly "
+            "(transparency, passivity) and step-response goals are the fitted model's.\n"
+            + format_table(["I_l kg m^2", "data", "band rad/s", "points/decade",
+                            "outside the band (fitted model)"], rows))
 
 
 def check_text(c: CrossCheck) -> str:

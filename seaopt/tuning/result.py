@@ -160,6 +160,7 @@ class TuneResult:
             "binding": [dataclasses.asdict(b) for b in self.binding],
             "scenarios": [scenario_dict(m) for m in ev.scenarios],
             "requirements": [requirement_dict(r) for r in ev.requirements],
+            **({"measured": [dataclasses.asdict(c) for c in ev.coverage]} if ev.coverage else {}),
         }
 
 

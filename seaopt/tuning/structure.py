@@ -27,6 +27,8 @@ class NLPStructure:
     delay: float = 0.0  # baked into the sampled maps as the exact factor e^{-j omega T}
     #: the plant variants, whose parameters are constants of the built maps
     plants: tuple[Any, ...] = ()
+    #: the measured plant, whose responses are constants of the built maps (compared by identity)
+    measured: Any = None
 
     @staticmethod
     def of(problem: TuningProblem, mode: Mode, damping: str = "at_least") -> NLPStructure:
@@ -41,6 +43,7 @@ class NLPStructure:
             damping=damping,  # type: ignore[arg-type]
             delay=problem.loop_delay_s,
             plants=problem.uncertainty.variants,
+            measured=problem.measured,
         )
 
 

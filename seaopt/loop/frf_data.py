@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ProblemFileError
-from ..loop.model import LOAD_RANGES
+from .model import LOAD_RANGES
 
 __all__ = ["FRFData", "read_frf_csv", "write_frf_csv", "from_frd", "parse_source", "MIN_POINTS",
            "MAX_POINTS"]
