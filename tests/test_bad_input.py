@@ -17,6 +17,7 @@ import io
 import json
 import math
 import re
+import shutil
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -268,7 +269,9 @@ def _text_mutation(draw: st.DrawFn, base: str) -> tuple[str, bytes, set[str], bo
 
 @pytest.fixture(scope="module")
 def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return tmp_path_factory.mktemp("bad_input")
+    folder = tmp_path_factory.mktemp("bad_input")
+    shutil.copytree(ROOT / "problems" / "data", folder / "data")  # what `plant.frf` names, relative
+    return folder
 
 
 def _check_named(line: str, fields: set[str], numeric: bool, what: str) -> None:

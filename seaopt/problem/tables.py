@@ -306,10 +306,10 @@ def problem_from_dict(data: Mapping[str, Any], default_name: str = "problem",
     if not isinstance(name, str):
         raise ProblemFileError(f"`name` must be a string, got {shown(name)}")
     plant_t = _take(dict(_table(data, "plant")), "plant", {*SEAParams.field_names(), "frf"})
-    measured = _measured(plant_t, _table(data, "loads"), Path(base) if base is not None else Path.cwd())
     missing = [n for n in SEAParams.field_names() if n not in plant_t and n != "d_cm"]
     if missing:
         raise ProblemFileError(f"`plant.{missing[0]}` is required")
+    measured = _measured(plant_t, _table(data, "loads"), Path(base) if base is not None else Path.cwd())
     plant = SEAParams(**{k: _number("plant", k, v) for k, v in plant_t.items()})
     grid_t = _take(_table(data, "grid"), "grid", {"omega_min", "omega_max", "points"})
     points = grid_t.get("points", 200)
