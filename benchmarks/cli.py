@@ -8,6 +8,10 @@ Usage::
 Every measurement is a fresh Python process (imports are what a user pays each time):
 
 - ``interpreter``: ``python -c pass``, start and exit of the interpreter alone;
+- ``import seaopt``: ``python -c "import seaopt"`` (python-control, scipy and matplotlib load where
+  they are used, not here);
+- ``seaopt --help`` and ``bad input`` (``seaopt tune`` of a file that does not exist, exit 2): what a
+  user pays before any work;
 - ``import control``: ``python -c "import control"``, the floor that the python-control
   cross-check puts under any CLI that runs it;
 - ``seaopt tune``: the whole CLI as a user runs it, the installed ``seaopt`` script where there
@@ -35,7 +39,8 @@ from typing import Any
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE / "results"
 DEFAULT_PROBLEM = HERE.parent / "problems" / "paper.toml"
-TARGET_S = 2.0  # the benchmark issue's target for the whole CLI, imports included
+#: the performance issue's targets [s]: imports, the CLI before any work, and tune above its floor
+TARGETS = {"import seaopt": 0.4, "seaopt --help": 0.5, "bad input": 0.5, "seaopt tune - import control": 0.5}
 
 
 def phases(problem_path: str) -> dict[str, float]:
@@ -83,17 +88,19 @@ def phases(problem_path: str) -> dict[str, float]:
     return out
 
 
-def wall(cmd: list[str]) -> float:
-    """Wall time [s] of one run of ``cmd``, which must succeed."""
+def wall(cmd: list[str], status: int = 0) -> float:
+    """Wall time [s] of one run of ``cmd``, which must exit with ``status``."""
     t0 = time.perf_counter()
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, timeout=300)
+    done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=300)
+    if done.returncode != status:
+        raise RuntimeError(f"{' '.join(cmd)} exited with {done.returncode}, not {status}")
     return time.perf_counter() - t0
 
 
-def cli_command(problem: str) -> list[str]:
-    """``seaopt tune PROBLEM`` with the script installed beside this Python, else ``-m``."""
+def cli_command(*args: str) -> list[str]:
+    """``seaopt ARGS`` with the script installed beside this Python, else ``-m``."""
     script = shutil.which("seaopt", path=str(Path(sys.executable).parent))
-    return [script, "tune", problem] if script else [sys.executable, "-m", "seaopt.cli", "tune", problem]
+    return [script, *args] if script else [sys.executable, "-m", "seaopt.cli", *args]
 
 
 def measure(problem: str, repeats: int) -> dict[str, list[float]]:
@@ -102,8 +109,11 @@ def measure(problem: str, repeats: int) -> dict[str, list[float]]:
     child = [sys.executable, str(Path(__file__).resolve()), "--child", problem]
     for _ in range(repeats):
         runs.setdefault("interpreter", []).append(wall([sys.executable, "-c", "pass"]))
+        runs.setdefault("import seaopt", []).append(wall([sys.executable, "-c", "import seaopt"]))
+        runs.setdefault("seaopt --help", []).append(wall(cli_command("--help")))
+        runs.setdefault("bad input", []).append(wall(cli_command("tune", "no-such-problem.toml"), status=2))
         runs.setdefault("import control", []).append(wall([sys.executable, "-c", "import control"]))
-        runs.setdefault("seaopt tune", []).append(wall(cli_command(problem)))
+        runs.setdefault("seaopt tune", []).append(wall(cli_command("tune", problem)))
         done = subprocess.run(child, check=True, capture_output=True, text=True, timeout=300)
         for name, seconds in json.loads(done.stdout).items():
             runs.setdefault(name, []).append(seconds)
@@ -114,15 +124,17 @@ def summary(runs: dict[str, list[float]]) -> dict[str, Any]:
     """Medians, the floor python-control puts under the CLI, and the target's verdict."""
     med = {name: statistics.median(v) for name, v in runs.items()}
     cli, floor = med["seaopt tune"], med["import control"]
-    not_seaopt = ("interpreter", "import control", "seaopt tune", "import python-control")
+    not_seaopt = ("interpreter", "import seaopt", "seaopt --help", "bad input", "import control",
+                  "seaopt tune", "import python-control")
+    measured = {**{k: med[k] for k in ("import seaopt", "seaopt --help", "bad input")},
+                "seaopt tune - import control": cli - floor}
     return {
         "cli_median_s": cli,
         "import_control_median_s": floor,
         # seaopt's own imports and steps, each a median: no interpreter, no python-control import
         "seaopt_own_s": sum(v for name, v in med.items() if name not in not_seaopt),
-        "target_s": TARGET_S,
-        "target_met": cli <= TARGET_S,
-        "target_reachable_with_python_control": floor < TARGET_S,
+        "targets": {k: {"target_s": TARGETS[k], "median_s": v, "met": v <= TARGETS[k]}
+                    for k, v in measured.items()},
     }
 
 
@@ -142,12 +154,13 @@ def markdown(runs: dict[str, list[float]], meta: dict[str, Any]) -> str:
         "",
         md_table(["measurement", "median [s]", "min [s]", "max [s]"], rows),
         "",
-        f"- Whole CLI: {s['cli_median_s']:.2f} s median against the target of {s['target_s']:.0f} s: "
-        f"{'met' if s['target_met'] else 'NOT met'}.",
-        f"- `python -c \"import control\"` alone: {s['import_control_median_s']:.2f} s, "
-        + ("below the target." if s["target_reachable_with_python_control"] else
-           "above the target by itself: no CLI that runs the python-control cross-check can meet it "
-           "on this machine."),
+        md_table(["target", "median [s]", "target [s]", "verdict"],
+                 [[k, f"{t['median_s']:.3f}", f"{t['target_s']:.1f}", "met" if t["met"] else "NOT met"]
+                  for k, t in s["targets"].items()]),
+        "",
+        f"- Whole CLI: {s['cli_median_s']:.2f} s median; `python -c \"import control\"` alone: "
+        f"{s['import_control_median_s']:.2f} s, the floor under any CLI that runs the python-control "
+        "cross-check.",
         f"- seaopt's own share (the phases but python-control's import, medians summed): "
         f"{s['seaopt_own_s']:.2f} s; the rest of the CLI is python-control's import, interpreter start "
         "and exit (which tears the imported modules down again), the comparison rows and printing.",

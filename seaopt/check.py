@@ -42,7 +42,6 @@ from .loop.metrics import ScenarioMetrics
 from .loop.model import Load
 from .loop.responses import LoopSpec
 from .loop.sampled import expected_origin_poles, split_origin
-from .loop.systems import closed_loop_poles, map_response_function
 
 __all__ = ["Comparison", "CrossCheck", "cross_check", "merged", "data_rtol", "TOLERANCES"]
 
@@ -118,6 +117,8 @@ def _on_data(tolerance: tuple[float, float], rtol: float) -> tuple[float, float]
 
 
 def _core(spec: LoopSpec, c: ControlScenario, m: ScenarioMetrics, w0: float) -> list[Comparison]:
+    from .loop.systems import closed_loop_poles
+
     I_l = c.load.I_l
     seen = _on_data(TOLERANCES["bandwidth"], data_rtol(spec, c.load))
     out = [compare("dc_gain", I_l, m.dc_gain, c.dc(), TOLERANCES["dc_gain"]),
@@ -155,6 +156,8 @@ def cross_check(
     >>> cross_check(spec, PREVIOUS_DESIGN, loads, m, (PhaseMargin(45.0),)).agrees
     True
     """
+    from .loop.systems import map_response_function
+
     comps: list[Comparison] = []
     shared: dict[str, object] = {}  # load-independent python-control values, computed once per design
     qly = map_response_function(spec, "H_qly", design, loads[0])  # any load: H_qly ignores it

@@ -77,8 +77,10 @@ def test_quick_run(name, load, tmp_path, capsys):
         assert data["summary"]["reuse-guess"]["vs_rebuild"]["worse"] == 0
     if name == "cli":
         runs = data["runs"]
-        assert {"interpreter", "import control", "seaopt tune", "damping fit",
-                "python-control cross-check"} <= set(runs)
+        assert {"interpreter", "import seaopt", "seaopt --help", "bad input", "import control", "seaopt tune",
+                "damping fit", "python-control cross-check"} <= set(runs)
+        assert set(data["summary"]["targets"]) == {"import seaopt", "seaopt --help", "bad input",
+                                                   "seaopt tune - import control"}
         assert all(len(v) == 1 and v[0] > 0.0 for v in runs.values())
         # the CLI pays the python-control import, so it cannot be faster than that import alone
         assert data["summary"]["cli_median_s"] > runs["import python-control"][0]

@@ -22,7 +22,6 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from ..loop.controller import Design
 from ..loop.metrics import MetricGrid, bandwidth, crossings
@@ -54,6 +53,8 @@ def dip_bottom(spec: LoopSpec, design: Design, load: Load, below: float) -> floa
     bottom is a bounded search between them. ``None`` when ``|H_ry|`` does not come
     back above half power below ``below``: then no sample can be missing there.
     """
+    from scipy.optimize import minimize_scalar
+
     half = 0.5 * abs(dc_value(spec, "H_ry", design, load)) ** 2
     h_ry = response_function(spec, "H_ry", design, load)
 

@@ -27,7 +27,6 @@ from typing import Any, ClassVar
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from ..errors import ValidationError
 from ..loop.metrics import OMEGA_INF, MetricGrid
@@ -86,6 +85,8 @@ class Bound:
 
     def excess(self, h: Callable[[np.ndarray], np.ndarray], dc: float) -> tuple[float, float]:
         """``(max dB over the bound, where)`` of the map ``h`` (``dc``: its DC limit)."""
+        from scipy.optimize import minimize_scalar
+
         w = self.points(MetricGrid().omega())
         values = np.asarray(db(np.abs(h(w)))) - self.limit_db(w)
         i = int(np.argmax(values))

@@ -22,17 +22,17 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control as ct
 import numpy as np
 
 from ..loop.controller import Design
-from ..loop.measured_systems import loop_gain, map_function
 from ..loop.model import Load
 from ..loop.responses import LoopSpec
 from ..loop.sampled import first_crossings
-from ..loop.systems import channel_response, closed_loop
+
+if TYPE_CHECKING:  # python-control (and with it scipy.signal and matplotlib) loads where it is used
+    import control as ct
 
 __all__ = ["ControlScenario", "RANGE", "DENSE", "EPS_DC", "first_dense_crossing", "hinf_norm", "peak_of",
            "refined_max", "map_peak"]
@@ -82,6 +82,10 @@ def first_dense_crossing(mag: Callable[[np.ndarray], np.ndarray], level: float) 
 
 def hinf_norm(sys: ct.StateSpace, out: str, inp: str) -> float:
     """H-infinity norm of one channel: scipy's route or the dense grid, the larger (both are lower bounds)."""
+    import control as ct
+
+    from ..loop.systems import channel_response
+
     siso = sys[sys.output_labels.index(out), sys.input_labels.index(inp)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -138,6 +142,8 @@ class ControlScenario:
 
     def closed_loop(self) -> ct.StateSpace:
         """The loaded closed loop, inputs ``(r, d, n, n_dot)``, outputs ``(y, u)``."""
+        from ..loop.systems import closed_loop
+
         return self.cached("closed_loop", lambda: closed_loop(self.spec, self.design, self.load))
 
     def margins(self) -> tuple[float, float, float]:
@@ -145,6 +151,10 @@ class ControlScenario:
         return self.cached("margins", self._margins)
 
     def _margins(self) -> tuple[float, float, float]:
+        import control as ct
+
+        from ..loop.measured_systems import loop_gain
+
         L = loop_gain(self.spec, self.design, self.load)  # on a measured plant: an FRD of the data
         with np.errstate(all="ignore"):  # its polynomial route can overflow for high orders: then the
             margins = ct.stability_margins(L, returnall=True)  # values disagree and the check says so
@@ -161,6 +171,8 @@ class ControlScenario:
 
     def dc(self, out: str = "y", inp: str = "r") -> float:
         """DC value of a closed-loop channel by Richardson extrapolation of ``Re H(j eps)``."""
+        from ..loop.systems import channel_response
+
         def make() -> float:
             re = channel_response(self.closed_loop(), out, inp, np.array([EPS_DC, 2.0 * EPS_DC])).real
             return float((4.0 * re[0] - re[1]) / 3.0)  # Richardson: the O(eps^2) term cancels
@@ -168,6 +180,8 @@ class ControlScenario:
 
     def hinf(self, out: str, inp: str, nominal: bool = False) -> float:
         """``||H_{inp -> out}||_inf`` of the loaded (or, ``nominal``, the nominal) closed loop."""
+        from ..loop.systems import closed_loop
+
         if nominal:
             return self.cached(f"hinf:nominal:{out}/{inp}",
                              lambda: hinf_norm(closed_loop(self.spec, self.design, None), out, inp),
@@ -182,6 +196,11 @@ class ControlScenario:
         return self.cached("bandwidth", self._bandwidth)
 
     def _bandwidth(self) -> float:
+        import control as ct
+
+        from ..loop.measured_systems import map_function
+        from ..loop.systems import channel_response
+
         dc = self.dc()
         level = abs(dc) / math.sqrt(2.0)
         if abs(dc) <= 1e-9:
@@ -227,6 +246,8 @@ def map_peak(spec: LoopSpec, design: Design, load: Load | None, name: str) -> fl
 
     On a measured plant the maps that see it are closed around the data (:mod:`seaopt.loop.measured_systems`).
     """
+    from ..loop.measured_systems import map_function
+
     h = map_function(spec, name, design, load)
     re = h(np.array([EPS_DC, 2.0 * EPS_DC])).real
     return peak_of(h, float((4.0 * re[0] - re[1]) / 3.0))

@@ -18,7 +18,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..loop.controller import Design
 from ..loop.metrics import MetricGrid, nominal_effort_db
@@ -89,6 +88,8 @@ class EffortRule:
         ValueError
             If the scan is not monotone (use sampled constraints instead).
         """
+        from scipy.optimize import brentq
+
         if not self.monotone:
             raise ValueError("the nominal effort is not monotone along the damping rule")
         if self.effort(self.lo) > level_db:

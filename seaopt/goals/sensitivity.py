@@ -26,7 +26,6 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import casadi as ca
-import control as ct
 import numpy as np
 
 from ..errors import ValidationError
@@ -324,6 +323,8 @@ class DiskMargin(ShiftedPeakGoal):
         return alpha, nyquist
 
     def control(self, c: ControlScenario) -> float:
+        import control as ct
+
         from ..loop.systems import loop_gain_system
 
         loop = loop_gain_system(c.spec, c.design, c.load)

@@ -20,11 +20,14 @@ Its error is at most ``h^4 max|y''''| / 384``, i.e. ``(1/32)^4 / 384 ~ 3e-9`` of
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
 
 from ..loop.sampled import split_origin
+
+if TYPE_CHECKING:  # python-control loads where it is used
+    import control as ct
 
 __all__ = ["PER_RADIAN", "DECAY", "ControlStep"]
 
@@ -63,6 +66,8 @@ class ControlStep:
     """
 
     def __init__(self, sys: ct.StateSpace, out: str, inp: str, final: float, origin: int = 1) -> None:
+        import control as ct
+
         i, j = sys.output_labels.index(out), sys.input_labels.index(inp)
         A, B = np.asarray(sys.A, float), np.asarray(sys.B, float)[:, j]
         C, D = np.asarray(sys.C, float)[i], float(np.asarray(sys.D, float)[i, j])

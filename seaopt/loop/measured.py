@@ -24,16 +24,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
-from scipy.interpolate import BSpline, make_interp_spline
 
 from ..errors import ValidationError
 from .cx import Cx
 from .frf_data import FRFData
 from .model import Actuator, loaded_plant
 from .poly import polyval
+
+if TYPE_CHECKING:  # scipy loads where it is used
+    from scipy.interpolate import BSpline
 
 __all__ = ["MeasuredPlant", "Correction", "LOCKED_I_L", "SAME_LOAD_RTOL"]
 
@@ -152,6 +155,8 @@ class Correction:
     def __post_init__(self) -> None:
         # scipy's interpolating cubic with not-a-knot ends is the function CasADi's "bspline"
         # interpolant builds from the same points (unique; they agree to ~1e-13, see the tests)
+        from scipy.interpolate import make_interp_spline
+
         numeric = tuple((make_interp_spline(x, m, k=3), make_interp_spline(x, a, k=3))
                         for x, m, a in zip(self.log_omega, self.log_mag, self.phase, strict=True))
         object.__setattr__(self, "numeric", numeric)

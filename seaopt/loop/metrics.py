@@ -23,7 +23,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from .characteristic import characteristic_polynomial
 from .controller import Design
@@ -86,6 +85,8 @@ def crossings(g: Callable[[np.ndarray], np.ndarray], omega: np.ndarray) -> list[
     search; if ``g`` changes sign there, both crossings are bracketed on either side
     of that extremum. Exact zeros on grid points count once. Returned in increasing order.
     """
+    from scipy.optimize import minimize_scalar
+
     values = g(omega)
     logw = np.log(omega)
 
@@ -118,6 +119,8 @@ def _root(h: Callable[[float], float], lo: float, hi: float) -> float:
     differently, so where it sees no sign change the crossing is within rounding of an end:
     the end with the smaller ``|h|`` is returned instead of letting Brent's method fail.
     """
+    from scipy.optimize import brentq
+
     a, b = h(lo), h(hi)
     if a == 0.0 or b == 0.0 or (a > 0.0) == (b > 0.0):
         return math.exp(lo if abs(a) <= abs(b) else hi)
@@ -134,6 +137,8 @@ def peak(h: Response, omega: np.ndarray, dc: float, at_infinity: bool = False) -
     approaches its supremum as ``w -> inf`` (the nominal effort tends to
     ``lambda + K_p`` from below) is not under-estimated.
     """
+    from scipy.optimize import minimize_scalar
+
     mag = np.abs(h(omega))
     i = int(np.argmax(mag))
     best, where = float(mag[i]), float(omega[i])

@@ -20,7 +20,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
 
 from .controller import Design
 from .metrics import MetricGrid
@@ -97,6 +96,8 @@ def real_part_roots(num: np.ndarray, den: np.ndarray, scale: float) -> np.ndarra
 def passivity(spec: LoopSpec, design: Design, load: Load | None = None,
               band: tuple[float, float] = (0.0, math.inf)) -> Passivity:
     """The passivity of ``design``'s interaction port over ``band`` [rad/s] (see module)."""
+    from scipy.optimize import minimize_scalar
+
     h = response_function(spec, "H_qly", design, load)
 
     def cos_arg(w: float) -> float:
@@ -125,6 +126,8 @@ def passivity(spec: LoopSpec, design: Design, load: Load | None = None,
 
 def _crossings(f: Callable[[float], float], candidates: np.ndarray) -> tuple[float, ...]:
     """The sign changes of ``f`` at the candidate roots, each bracketed between its neighbours."""
+    from scipy.optimize import brentq
+
     if candidates.size == 0:
         return ()
     edges = np.concatenate([[candidates[0] / 10.0], np.sqrt(candidates[:-1] * candidates[1:]),

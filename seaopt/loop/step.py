@@ -38,8 +38,6 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
-from scipy.linalg import matrix_balance
-from scipy.optimize import brentq
 
 from .controller import Design
 from .model import Load
@@ -119,6 +117,8 @@ def realise(num: Sequence[float], den: Sequence[float]) -> tuple[np.ndarray, np.
     superdiagonal ``a_i / a_{i-1}``, each of the size of one pole when the poles are spread.
     A non-positive coefficient (the loop is then unstable) leaves that state unscaled.
     """
+    from scipy.linalg import matrix_balance
+
     b, a = _trim(num, den)
     n = a.size - 1
     A = np.zeros((n, n))
@@ -277,6 +277,8 @@ class StepResponse:
     def _root(self, modal: Callable[[float], float], exact: Callable[[float], float], i: int,
               lo: float | None = None, hi: float | None = None) -> float:
         """A root of ``exact`` in ``[lo, hi]`` (default: grid cell ``i``) with a sign change there."""
+        from scipy.optimize import brentq
+
         a = self.grid_t[i] if lo is None else lo
         b = self.grid_t[i + 1] if hi is None else hi
         fa, fb = exact(a), exact(b)

@@ -15,7 +15,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SeaoptError
-from ..loop.systems import realise
 from .reference_controller import CHANNELS
 from .tf_fit import den_at
 
@@ -69,6 +68,8 @@ class DiscreteController:
 
     @functools.cached_property
     def _matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        from ..loop.systems import realise
+
         sys = realise(list(self.num), list(self.den), list(CHANNELS), "u")
         return (np.asarray(sys.A), np.asarray(sys.B), np.asarray(sys.C), np.asarray(sys.D))
 

@@ -25,13 +25,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import signal
 
 from ..errors import SeaoptError, ValidationError
 from ..loop.controller import Design
 from ..loop.poly import real_coeffs
 from ..loop.responses import LoopSpec
-from ..loop.systems import realise
 from .discrete_controller import DiscreteController as DiscreteController
 from .discrete_controller import deflate
 from .reference_controller import CHANNELS as CHANNELS
@@ -39,6 +37,7 @@ from .reference_controller import check_frequency, is_real_number, origin_roots
 from .reference_controller import controller_response as controller_response
 from .reference_controller import controller_tf as controller_tf
 from .reference_controller import default_omega_d as default_omega_d
+from .simulation_spec import DEFAULT_TS, METHODS
 from .tf_fit import fit_discrete_tf as fit_discrete_tf
 from .tf_fit import unit_roots
 
@@ -47,11 +46,6 @@ __all__ = [
     "controller_response", "DiscreteController", "discretize", "fit_discrete_tf", "DiscretisationError",
     "compare",
 ]
-
-#: Discretisation methods accepted by :func:`discretize`.
-METHODS = ("zoh", "tustin", "tustin_prewarp", "matched", "backward_euler", "least_squares")
-#: Default sample time [s] (4 kHz; see the module docstring).
-DEFAULT_TS = 2.5e-4
 
 # scipy.signal.cont2discrete's names for the methods it implements
 _SCIPY_METHOD = {"zoh": "zoh", "tustin": "bilinear", "tustin_prewarp": "bilinear",
@@ -84,6 +78,10 @@ def check_sample_time(Ts: float, wc: float) -> None:
 
 def _via_scipy(nums: np.ndarray, den: np.ndarray, dt: float, method: str) -> tuple[np.ndarray, np.ndarray]:
     """``scipy.signal.cont2discrete`` on a balanced realisation, back to polynomials."""
+    from scipy import signal
+
+    from ..loop.systems import realise
+
     sys = realise(list(nums), list(den), list(CHANNELS), "u")
     Ad, Bd, Cd, Dd, _ = signal.cont2discrete((sys.A, sys.B, sys.C, sys.D), dt, method=method)
     rows = [signal.ss2tf(Ad, Bd, Cd, Dd, input=j) for j in range(nums.shape[0])]

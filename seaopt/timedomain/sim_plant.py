@@ -22,7 +22,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.linalg import expm
 
 from ..errors import ValidationError
 from ..loop.model import Load, SEAParams, three_body_state_space
@@ -88,6 +87,8 @@ def simulation_plant(p: SEAParams, spec: SimulationSpec, load: Load) -> Continuo
 
 def _held(A: np.ndarray, b: np.ndarray, h: float, s0: float, s1: float) -> np.ndarray:
     """Effect on ``x(h)`` of a unit input held on ``[s0, s1]``: ``e^{A (h - s1)} Gamma(s1 - s0) b``."""
+    from scipy.linalg import expm
+
     n = A.shape[0]
     M = np.zeros((n + 1, n + 1))
     M[:n, :n], M[:n, n] = A, b
@@ -105,6 +106,8 @@ def zoh_matrices(plant: ContinuousPlant, spec: SimulationSpec) -> dict[str, np.n
         torque held over the substep), ``b_prev`` and ``b_now`` (the previous and the current
         command, one column per substep), ``c`` (the torque output).
     """
+    from scipy.linalg import expm
+
     m, h, tc = spec.substeps, spec.Ts / spec.substeps, spec.computation_delay_s
     out = {"Ad": expm(plant.A * h), "b_tot": _held(plant.A, plant.b_m, h, 0.0, h),
            "b_load": _held(plant.A, plant.b_l, h, 0.0, h), "c": plant.c}

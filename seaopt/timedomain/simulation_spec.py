@@ -13,9 +13,13 @@ import numpy as np
 
 from ..errors import ValidationError
 from ..loop.model import check_nonnegative, check_positive
-from .discretize import DEFAULT_TS, METHODS
 
-__all__ = ["SimulationSpec"]
+__all__ = ["SimulationSpec", "METHODS", "DEFAULT_TS"]
+
+#: Discretisation methods accepted by :func:`seaopt.timedomain.discretize.discretize`.
+METHODS = ("zoh", "tustin", "tustin_prewarp", "matched", "backward_euler", "least_squares")
+#: Default sample time [s] (4 kHz; see :mod:`seaopt.timedomain.discretize`).
+DEFAULT_TS = 2.5e-4
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -29,7 +33,7 @@ class SimulationSpec:
     Ts : float
         Sample time of controller and plant update [s]; must be < ``pi / w_c``.
     method : str
-        Controller discretisation, one of :data:`seaopt.timedomain.discretize.METHODS`.
+        Controller discretisation, one of :data:`METHODS`.
     plant_model : {"lumped", "three_body"}
         Massless gear node, or a gear inertia ``I_g`` [kg m^2] (> 0, < ``I_m``) split off ``I_m``.
     I_g : float
