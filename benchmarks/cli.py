@@ -21,13 +21,17 @@ Every measurement is a fresh Python process (imports are what a user pays each t
   NLP build, the start and IPOPT solve, the exact metrics and the python-control cross-check).
 
 The table gives the median, minimum and maximum over ``--repeats`` runs of each; the phases do not
-include interpreter start and exit, which ``interpreter`` measures.
+include interpreter start and exit, which ``interpreter`` measures. The processes run with Python's
+bytecode cache on, as an installed package has it (``PYTHONDONTWRITEBYTECODE`` is dropped from their
+environment, and one warm-up import writes the cache): without it every import compiles seaopt's
+sources again, about 0.15 s more.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import statistics
 import subprocess
@@ -88,10 +92,16 @@ def phases(problem_path: str) -> dict[str, float]:
     return out
 
 
+def user_env() -> dict[str, str]:
+    """This process's environment with the bytecode cache on (what a user's installation has)."""
+    return {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def wall(cmd: list[str], status: int = 0) -> float:
     """Wall time [s] of one run of ``cmd``, which must exit with ``status``."""
     t0 = time.perf_counter()
-    done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=300)
+    done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=300,
+                          env=user_env())
     if done.returncode != status:
         raise RuntimeError(f"{' '.join(cmd)} exited with {done.returncode}, not {status}")
     return time.perf_counter() - t0
@@ -107,6 +117,7 @@ def measure(problem: str, repeats: int) -> dict[str, list[float]]:
     """Every measurement ``repeats`` times, interleaved so that a slow spell hits all alike."""
     runs: dict[str, list[float]] = {}
     child = [sys.executable, str(Path(__file__).resolve()), "--child", problem]
+    wall([sys.executable, "-c", "import seaopt.cli, seaopt.check, seaopt.loop.systems"])  # writes the cache
     for _ in range(repeats):
         runs.setdefault("interpreter", []).append(wall([sys.executable, "-c", "pass"]))
         runs.setdefault("import seaopt", []).append(wall([sys.executable, "-c", "import seaopt"]))
@@ -114,7 +125,7 @@ def measure(problem: str, repeats: int) -> dict[str, list[float]]:
         runs.setdefault("bad input", []).append(wall(cli_command("tune", "no-such-problem.toml"), status=2))
         runs.setdefault("import control", []).append(wall([sys.executable, "-c", "import control"]))
         runs.setdefault("seaopt tune", []).append(wall(cli_command("tune", problem)))
-        done = subprocess.run(child, check=True, capture_output=True, text=True, timeout=300)
+        done = subprocess.run(child, check=True, capture_output=True, text=True, timeout=300, env=user_env())
         for name, seconds in json.loads(done.stdout).items():
             runs.setdefault(name, []).append(seconds)
     return runs
