@@ -1,4 +1,4 @@
-"""What ``import seaopt`` and the CLI load before any work: python-control, scipy and matplotlib only where used."""
+"""What ``import seaopt`` and the CLI load before any work: python-control, scipy, matplotlib where used."""
 
 from __future__ import annotations
 
@@ -15,7 +15,8 @@ PAPER = Path(__file__).resolve().parents[1] / "problems" / "paper.toml"
 
 def _loaded(code: str) -> list[str]:
     probe = f"{code}\nimport json, sys\nprint(json.dumps(sorted(m for m in {HEAVY!r} if m in sys.modules)))"
-    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True)
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120,
+                          check=True)
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
