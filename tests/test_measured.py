@@ -150,6 +150,7 @@ def test_a_problem_file_reads_frf_relative_to_itself(paper, tmp_path):
 @pytest.mark.parametrize(("frf", "loads", "error", "words"), [
     ('"a.csv@0.04", "b.csv@0.04"', "", ValidationError, "same load"),
     ('"a.csv@0.04"', "[loads]\nI_l = [0.04, 1.0]\n\n", ValidationError, "every load needs a measured"),
+    ('"a.csv@0.04", "b.csv@1.0"', "[loads]\nI_l = [0.04]\n\n", ValidationError, "missing 1 kg m"),
     ('"missing.csv@0.04"', "", ProblemFileError, "missing.csv"),
     ('"a.csv@heavy"', "", ProblemFileError, "the load after @"),
     ("3", "", ProblemFileError, "`plant.frf` must be a list"),

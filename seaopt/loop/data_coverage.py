@@ -51,6 +51,6 @@ def coverage(measured: MeasuredPlant, m: ScenarioMetrics) -> DataCoverage:
     beyond = [w for w, _ in m.phase_crossovers if not lo <= w <= hi]
     if beyond:  # a delay's phase crossovers repeat without end: say how many and from where
         outside.append(f"{len(beyond)} phase crossover(s) from {min(beyond):.4g} rad/s")
-    per_decade = tuple(1.0 / measured.resolution(m.I_l, widest) for widest in (False, True))
-    return DataCoverage(m.I_l, Path(measured.label(m.I_l)).name, (lo, hi), per_decade,  # type: ignore[arg-type]
-                        tuple(outside))
+    per_decade = (1.0 / measured.resolution(m.I_l), 1.0 / measured.resolution(m.I_l, widest=True))
+    name = Path(measured.measurement(m.I_l).name).name
+    return DataCoverage(m.I_l, name, (lo, hi), per_decade, tuple(outside))

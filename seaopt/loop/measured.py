@@ -82,19 +82,19 @@ class MeasuredPlant:
                 return i
         return None
 
+    def measurement(self, I_l: float) -> FRFData:
+        """The measurement at the load inertia ``I_l`` [kg m^2]; a ValidationError if there is none."""
+        return self.data[self._at(I_l)]
+
     def band(self, I_l: float) -> tuple[float, float]:
         """The measured band ``(w_min, w_max)`` [rad/s] at ``I_l``."""
-        d = self.data[self._at(I_l)]
+        d = self.measurement(I_l)
         return float(d.omega[0]), float(d.omega[-1])
 
     def resolution(self, I_l: float, widest: bool = False) -> float:
         """The median gap (``widest``: the widest) between neighbouring measured frequencies [decades]."""
-        gaps = np.diff(np.log10(self.data[self._at(I_l)].omega))
+        gaps = np.diff(np.log10(self.measurement(I_l).omega))
         return float(np.max(gaps) if widest else np.median(gaps))
-
-    def label(self, I_l: float) -> str:
-        """The measurement's name (its file)."""
-        return self.data[self._at(I_l)].name
 
     def _at(self, I_l: float) -> int:
         i = self.index(I_l)

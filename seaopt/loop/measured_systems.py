@@ -43,13 +43,15 @@ def _model_plant(spec: LoopSpec, load: Load, omega: np.ndarray) -> np.ndarray:
 def plant_frd(spec: LoopSpec, load: Load) -> ct.FrequencyResponseData:
     """The measured plant at ``load`` as an interpolating FRD over :data:`EXTENSION`."""
     assert spec.measured is not None
-    data = spec.measured.data[spec.measured.index(load.I_l) or 0]
+    data = spec.measured.measurement(load.I_l)
     lo, hi, per_decade = EXTENSION
     below = np.geomspace(lo, data.omega[0], max(int(np.log10(data.omega[0] / lo) * per_decade), 2))[:-1]
     above = np.geomspace(data.omega[-1], hi, max(int(np.log10(hi / data.omega[-1]) * per_decade), 2))[1:]
-    edges = data.response[[0, -1]] / _model_plant(spec, load, data.omega[[0, -1]])
-    values = np.concatenate([_model_plant(spec, load, below) * edges[0], data.response,
-                             _model_plant(spec, load, above) * edges[1]])
+    # the model at the band's two ends and beyond it, in one evaluation of one interconnection
+    model = _model_plant(spec, load, np.concatenate([data.omega[[0, -1]], below, above]))
+    at_ends, model_below, model_above = model[:2], model[2:2 + below.size], model[2 + below.size:]
+    edges = data.response[[0, -1]] / at_ends
+    values = np.concatenate([model_below * edges[0], data.response, model_above * edges[1]])
     return ct.frd(values, np.concatenate([below, data.omega, above]), smooth=True)
 
 

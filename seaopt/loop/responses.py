@@ -25,7 +25,6 @@ import cmath
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from functools import cached_property
 from typing import Any
 
 import casadi as ca
@@ -98,9 +97,9 @@ class LoopSpec:
         """Feedforward gain ``lambda = 1 / P_n(0)``."""
         return feedforward_gain(self.nominal)
 
-    @cached_property
+    @property
     def correction(self) -> Correction | None:
-        """``measured / model`` of the measured plant (``None`` without one)."""
+        """``measured / model`` of the measured plant (``None`` without one; made once per model, delay)."""
         return None if self.measured is None else self.measured.correction(self.actuator, self.delay)
 
 

@@ -20,7 +20,7 @@ from ..errors import ProblemFileError, SeaoptError, ValidationError
 from ..goals.requirements import Requirements, goal_class
 from ..loop.controller import DESIGN_RANGES, QFilter
 from ..loop.frf_data import parse_source, read_frf_csv
-from ..loop.measured import SAME_LOAD_RTOL, MeasuredPlant
+from ..loop.measured import MeasuredPlant
 from ..loop.model import LOAD_RANGES, PLANT_RANGES, Load, ParamRange, SEAParams, log_spaced_loads, short
 from .budgets import (
     DAMPING_RATIO,
@@ -252,12 +252,7 @@ def _measured_loads(measured: MeasuredPlant, loads_t: dict[str, Any], points: in
     """The measured configurations are the loads; a given ``loads`` table must list the same ones."""
     if not ({"I_l", "I_l_min", "I_l_max", "count"} & set(loads_t)):
         return tuple(Load(I_l=v, d_l=measured.d_l) for v in measured.inertias)
-    loads = _loads(loads_t, points)
-    unused = [v for v in measured.inertias if not any(abs(ld.I_l - v) <= SAME_LOAD_RTOL * v for ld in loads)]
-    if unused:
-        raise ValidationError(f"`loads.I_l` must list every load of `plant.frf` (or be left out), "
-                              f"missing {unused[0]:.6g} kg m^2")
-    return loads
+    return _loads(loads_t, points)  # TuningProblem pairs them with the measurements
 
 
 def problem_from_dict(data: Mapping[str, Any], default_name: str = "problem",

@@ -311,6 +311,11 @@ class TuningProblem:
                 raise ValidationError(f"`loads`: every load needs a measured response in `plant.frf` "
                                       f"(measured I_l: {listed} kg m^2, d_l = {m.d_l:g}), got I_l = "
                                       f"{load.I_l:.6g}, d_l = {load.d_l:g}")
+        matched = {m.index(load.I_l) for load in self.loads}
+        unused = [v for i, v in enumerate(m.inertias) if i not in matched]
+        if unused:
+            raise ValidationError(f"`loads` must list every load of `plant.frf` (or be left out), "
+                                  f"missing {unused[0]:.6g} kg m^2")
 
     def spec(self) -> LoopSpec:
         """Loop structure: the plant (measured, or the lumped model), the lumped model in the DOB."""
