@@ -31,6 +31,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -42,6 +43,9 @@ from .loop.metrics import ScenarioMetrics
 from .loop.model import Load
 from .loop.responses import LoopSpec
 from .loop.sampled import expected_origin_poles, split_origin
+
+if TYPE_CHECKING:  # python-control loads where it is used
+    from .loop.diagram import Diagrams
 
 __all__ = ["Comparison", "CrossCheck", "cross_check", "merged", "data_rtol", "TOLERANCES"]
 
@@ -117,14 +121,12 @@ def _on_data(tolerance: tuple[float, float], rtol: float) -> tuple[float, float]
 
 
 def _core(spec: LoopSpec, c: ControlScenario, m: ScenarioMetrics, w0: float) -> list[Comparison]:
-    from .loop.systems import closed_loop_poles
-
     I_l = c.load.I_l
     seen = _on_data(TOLERANCES["bandwidth"], data_rtol(spec, c.load))
     out = [compare("dc_gain", I_l, m.dc_gain, c.dc(), TOLERANCES["dc_gain"]),
            compare("bandwidth", I_l, m.bandwidth, c.bandwidth(), seen),
            compare("w0db", I_l, m.w0db, w0, TOLERANCES["w0db"])]
-    poles = closed_loop_poles(spec, c.design, c.load)
+    poles = np.linalg.eigvals(c.closed_loop().A)
     n_origin, rest = split_origin(poles)
     abscissa = float(np.max(rest.real)) if rest.size else -math.inf
     expected = expected_origin_poles(c.load, spec.filt.active)
@@ -138,9 +140,13 @@ def _core(spec: LoopSpec, c: ControlScenario, m: ScenarioMetrics, w0: float) -> 
 
 def cross_check(
     spec: LoopSpec, design: Design, loads: tuple[Load, ...], metrics: tuple[ScenarioMetrics, ...],
-    goals: tuple[Goal, ...] = (),
+    goals: tuple[Goal, ...] = (), diagrams: Diagrams | None = None,
 ) -> CrossCheck:
     """Recompute ``metrics`` (one per load) and every goal's metric through python-control and compare.
+
+    ``diagrams`` keeps the open block diagrams between calls (:mod:`seaopt.loop.diagram`): a caller
+    that checks many designs of one problem passes the same store, and each design then costs one
+    LFT per diagram instead of a new interconnection.
 
     Examples
     --------
@@ -156,14 +162,16 @@ def cross_check(
     >>> cross_check(spec, PREVIOUS_DESIGN, loads, m, (PhaseMargin(45.0),)).agrees
     True
     """
+    from .loop.diagram import Diagrams
     from .loop.systems import map_response_function
 
+    kept = Diagrams() if diagrams is None else diagrams
     comps: list[Comparison] = []
     shared: dict[str, object] = {}  # load-independent python-control values, computed once per design
-    qly = map_response_function(spec, "H_qly", design, loads[0])  # any load: H_qly ignores it
+    qly = map_response_function(spec, "H_qly", design, loads[0], kept)  # any load: H_qly ignores it
     w0 = first_dense_crossing(lambda w: np.abs(qly(w)), 1.0)
     for load, m in zip(loads, metrics, strict=True):
-        c = ControlScenario(spec, design, load, shared)
+        c = ControlScenario(spec, design, load, shared, kept)
         comps += _core(spec, c, m, w0)
         s = Scenario(spec, design, load, m)
         rtol = data_rtol(spec, load)

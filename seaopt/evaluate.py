@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from .check import CrossCheck, cross_check, merged
 from .errors import ValidationError
@@ -21,6 +21,9 @@ from .loop.data_coverage import DataCoverage, coverage
 from .loop.metrics import MetricGrid, ScenarioMetrics, scenario_metrics
 from .loop.responses import LoopSpec
 from .problem import TuningProblem
+
+if TYPE_CHECKING:  # python-control loads where it is used
+    from .loop.diagram import Diagrams
 
 __all__ = [
     "RequirementCheck",
@@ -157,16 +160,20 @@ def plant_violations(problem: TuningProblem, ev: Evaluation, plant: int) -> tupl
     return tuple(out)
 
 
-def cross_check_plants(problem: TuningProblem, design: Design, scenarios: tuple[ScenarioMetrics, ...],
-                       variants: tuple[PlantMetrics, ...] = ()) -> CrossCheck:
+def cross_check_plants(
+    problem: TuningProblem, design: Design, scenarios: tuple[ScenarioMetrics, ...],
+    variants: tuple[PlantMetrics, ...] = (), diagrams: Diagrams | None = None,
+) -> CrossCheck:
     """python-control's route on the nominal plant and on every variant, as one verdict.
 
-    A variant's comparisons name it: ``"<label>: <metric>"``.
+    A variant's comparisons name it: ``"<label>: <metric>"``. ``diagrams``: the open block
+    diagrams kept between designs (:func:`seaopt.check.cross_check`).
     """
     goals = problem.requirements.goals
-    checks = [("", cross_check(problem.spec(), design, problem.loads, scenarios, goals))]
+    checks = [("", cross_check(problem.spec(), design, problem.loads, scenarios, goals, diagrams))]
     for spec, plant in zip(problem.variant_specs(), variants, strict=True):
-        checks.append((plant.label, cross_check(spec, design, problem.loads, plant.scenarios, goals)))
+        check = cross_check(spec, design, problem.loads, plant.scenarios, goals, diagrams)
+        checks.append((plant.label, check))
     return merged(checks)
 
 

@@ -221,3 +221,24 @@ def test_a_pole_at_the_origin_of_every_design_is_a_row_of_its_own():
                                   requirements=base.requirements.replace(decay_rate_min=1.0))
     result = tune(problem)
     assert result.status == "infeasible" and "decay_rate_min" in result.message
+
+
+@pytest.mark.parametrize("name", sorted(SPECS))
+@pytest.mark.parametrize("load", [None, Load(I_l=0.04), Load(I_l=0.5, d_l=0.3)],
+                         ids=["nominal", "free", "viscous"])
+def test_batch_stable_is_the_exact_verdict_design_by_design(name, load):
+    from seaopt.loop.characteristic import batch_stable
+
+    spec = dataclasses.replace(SPECS[name], delay=0.0)
+    rng = np.random.default_rng(0)
+    # exact zeros (K_p = 0 is on the guess grid), then log-uniform designs
+    kp = np.concatenate([[0.0, 0.0, 20.0], 10.0 ** rng.uniform(-1.0, 3.0, 200)])
+    kd = np.concatenate([[0.0, 0.02, 0.0], 10.0 ** rng.uniform(-5.0, 0.0, 200)])
+    wc = np.concatenate([[1e-3, 100.0, 1500.0], 10.0 ** rng.uniform(0.0, 5.0, 200)])
+    want = np.array([stability(spec, Design(Kp=a, Kd=b, wc=c), load).stable
+                     for a, b, c in zip(kp, kd, wc, strict=True)])
+    got = batch_stable(spec, kp, kd, wc, load)
+    assert got.dtype == bool and got.shape == kp.shape
+    assert np.array_equal(got, want)
+    if name == "three_body" and load is not None:  # the loop the lumped plants never destabilise
+        assert 20 < np.count_nonzero(~want) < 180  # both verdicts occur, so the comparison has teeth

@@ -156,15 +156,33 @@ def test_paper_uncertain_meets_every_goal_in_1000_samples():
     assert float(np.max(rr.monte_carlo.normalised)) <= 1.0
 
 
-def test_a_warm_start_is_solved_beside_the_grid_start(paper):
+def test_a_warm_start_skips_the_grid(paper, monkeypatch):
+    from seaopt.tuning import solve
     from seaopt.tuning.solve import Tuner
 
     tuner = Tuner()
     cold = tuner.tune(paper)
+    searched, grid_guess = [], solve.grid_guess
+    monkeypatch.setattr(solve, "grid_guess", lambda *a, **k: searched.append(1) or grid_guess(*a, **k))
     warm = tuner.tune(paper, warm=cold.design)
-    assert (cold.solver.solves, warm.solver.solves) == (1, 2)  # the warm design is one more start
-    assert warm.status == "optimal"
+    assert searched == []  # a verified design from the warm start: no grid was evaluated
+    assert (cold.solver.solves, warm.solver.solves) == (1, 1)
+    assert warm.status == "optimal" and not warm.guess_searched and cold.guess_searched
+    assert warm.initial_guess.Kp == cold.design.Kp
     assert_allclose(warm.objective, cold.objective, rtol=1e-9)
+    assert warm.to_dict()["initial_guess"]["grid_searched"] is False
+
+
+def test_a_warm_start_that_fails_falls_back_to_the_grid(paper):
+    from seaopt.loop.controller import Design
+    from seaopt.tuning.solve import Tuner
+
+    # a design far outside the feasible set and the bounds' interior: IPOPT from it alone is not
+    # trusted to end verified; whatever it does, the result must match a cold tune's verdict
+    tuner = Tuner(ipopt_options={"max_iter": 1})
+    result = tuner.tune(paper, warm=Design(Kp=0.0, Kd=0.0, wc=1e-3))
+    assert result.guess_searched  # the restarts came from the grid
+    assert result.starts_tried >= 2
 
 
 def test_a_variant_is_held_to_the_load_friction_rule(paper):

@@ -14,7 +14,8 @@ import numpy as np
 
 from ..loop.controller import Design
 from ..loop.model import Load
-from ..loop.responses import LoopSpec, batch_response, dc_value
+from ..loop.poly import Leading
+from ..loop.responses import MAP_FUNCTIONS, LoopSpec, batch_factors, batch_response, build_factors
 from ..loop.sampled import first_crossings
 
 __all__ = ["GuessBatch"]
@@ -36,9 +37,13 @@ class GuessBatch:
     def __init__(self, spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
                  omega: np.ndarray) -> None:
         self.spec, self.Kp, self.Kd, self.wc, self.omega = spec, Kp, Kd, wc, omega
-        self.designs = [Design(Kp=float(a), Kd=float(c), wc=float(w)) for a, c, w in zip(Kp, Kd, wc,
-        strict=True)]
         self._cache: dict[Hashable, Any] = {}
+
+    @property
+    def designs(self) -> list[Design]:
+        """One :class:`~seaopt.loop.controller.Design` per entry (made on first use)."""
+        return self.cached("designs", lambda: [Design(Kp=float(a), Kd=float(c), wc=float(w))
+                                               for a, c, w in zip(self.Kp, self.Kd, self.wc, strict=True)])
 
     def cached(self, key: Hashable, make: Callable[[], Any]) -> Any:
         """``make()``, computed once per batch and then recalled by ``key``.
@@ -64,13 +69,15 @@ class GuessBatch:
 
     def response(self, name: str, load: Load | None) -> np.ndarray:
         """``H(j omega)`` of every design, shape ``(designs, omega)``; ``load=None``: the nominal loop."""
+        factors = self.cached(("factors", load), lambda: batch_factors(self.spec, self.Kp, self.Kd, self.wc,
+                                                                       self.omega, load))
         return self.cached(("resp", name, load), lambda: batch_response(self.spec, name, self.Kp, self.Kd,
-                                                                        self.wc, self.omega, load))
+                                                                        self.wc, self.omega, load, factors))
 
     def dc(self, name: str, load: Load | None) -> np.ndarray:
-        """Exact DC values of every design."""
+        """Exact DC values of every design (:func:`batch_dc_value`)."""
         return self.cached(("dc", name, load),
-                           lambda: np.array([dc_value(self.spec, name, d, load) for d in self.designs]))
+                           lambda: batch_dc_value(self.spec, name, self.Kp, self.Kd, self.wc, load))
 
     def first_crossing(self, name: str, load: Load | None, level: np.ndarray) -> np.ndarray:
         """First frequency where ``|H|`` crosses ``level`` (one per design), interpolated."""
@@ -79,6 +86,28 @@ class GuessBatch:
     def margins(self, load: Load) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Sampled PM [deg], DM [s] and the gain margin closest to 0 dB [dB] over every crossing."""
         return self.cached(("margins", load), lambda: _sampled_margins(self.response("L", load), self.omega))
+
+
+def batch_dc_value(spec: LoopSpec, name: str, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
+                   load: Load | None) -> np.ndarray:
+    """:func:`seaopt.loop.responses.dc_value` of many designs: one array evaluation per zero pattern.
+
+    The limit's order depends on which tunables are exactly zero (``K_p = 0`` sits on the guess
+    grid), so the designs are grouped by that pattern and each group's exact zeros enter as the
+    number 0, the structural zero :class:`~seaopt.loop.poly.Leading` recognises.
+    """
+    fn = MAP_FUNCTIONS[name]
+    pair = None if load is None else (load.I_l, load.d_l)
+    params = [np.asarray(v, dtype=float) for v in (Kp, Kd, wc)]
+    pattern = np.stack([p == 0.0 for p in params], axis=1)
+    out = np.empty(params[0].size)
+    for zeros in {tuple(row) for row in pattern.tolist()}:
+        group = np.all(pattern == np.array(zeros), axis=1)
+        kp, kd, w = (0.0 if z else p[group] for z, p in zip(zeros, params, strict=True))
+        lead = Leading.lift(fn(build_factors(spec, Leading.ratio, kp, kd, w, pair)))
+        value = np.copysign(np.inf, lead.coef) if lead.order < 0 else lead.limit()
+        out[group] = np.broadcast_to(np.asarray(value, dtype=float), (int(group.sum()),))
+    return out
 
 
 def _sampled_margins(L: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

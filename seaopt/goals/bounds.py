@@ -215,7 +215,7 @@ class FrequencyBounds(Goal):
 
         worst = -math.inf
         for b in self.bounds_list:
-            h = map_function(c.spec, b.map_name, c.design, c.load)
+            h = map_function(c.spec, b.map_name, c.design, c.load, c.diagrams)
             worst = max(worst, refined_max(_excess(h, b), b.points(DENSE)))
             if b.weighted:
                 re = h(np.array([EPS_DC, 2.0 * EPS_DC])).real

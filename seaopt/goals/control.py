@@ -34,13 +34,20 @@ from ..loop.sampled import first_crossings
 if TYPE_CHECKING:  # python-control (and with it scipy.signal and matplotlib) loads where it is used
     import control as ct
 
+    from ..loop.diagram import Diagrams
+
 __all__ = ["ControlScenario", "RANGE", "DENSE", "EPS_DC", "first_dense_crossing", "hinf_norm", "peak_of",
            "refined_max", "map_peak"]
 
 RANGE = (1e-3, 1e7)
-DENSE = np.geomspace(*RANGE, 20001)
-#: points per chunk when only the first crossing on DENSE is wanted
-DENSE_CHUNK = 2000
+#: the python-control route's scan: 400 points per decade (a ratio of 1.0058 between neighbours).
+#: Every value taken on it is refined between the neighbours of its grid point (a bounded search
+#: or Brent's method on the response itself), so the spacing limits only how narrow a peak or a
+#: dip below a level can be and still be seen; one missed makes the two routes disagree (the
+#: check fails), it never makes them agree
+DENSE = np.geomspace(*RANGE, 4001)
+#: points per chunk (one decade) when only the first crossing on DENSE is wanted
+DENSE_CHUNK = 400
 #: frequency [rad/s] of the DC estimate: Re H(j eps) = H(0) + O(eps^2) for a real-rational H,
 #: and Richardson's (4 Re H(j eps) - Re H(2 j eps)) / 3 = H(0) + O(eps^4)
 EPS_DC = 1e-5
@@ -81,7 +88,7 @@ def first_dense_crossing(mag: Callable[[np.ndarray], np.ndarray], level: float) 
 
 
 def hinf_norm(sys: ct.StateSpace, out: str, inp: str) -> float:
-    """H-infinity norm of one channel: scipy's route or the dense grid, the larger (both are lower bounds)."""
+    """H-infinity norm of one channel: scipy's route or the refined scan, the larger (both lower bounds)."""
     import control as ct
 
     from ..loop.systems import channel_response
@@ -90,7 +97,7 @@ def hinf_norm(sys: ct.StateSpace, out: str, inp: str) -> float:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         value = float(ct.norm(siso, "inf", method="scipy"))
-    grid = float(np.max(np.abs(channel_response(sys, out, inp, DENSE))))
+    grid = refined_max(lambda w: np.abs(channel_response(sys, out, inp, w)), DENSE)
     return max(value, grid)
 
 
@@ -108,11 +115,25 @@ class ControlScenario:
     shared : dict
         Values that do not depend on the load (e.g. the nominal loop's norms), shared by the
         scenarios of one design.
+    diagrams : Diagrams, optional
+        The open block diagrams kept between designs (:mod:`seaopt.loop.diagram`); default: a new
+        store for this scenario.
     """
 
-    def __init__(self, spec: LoopSpec, design: Design, load: Load, shared: dict[str, Any]) -> None:
+    def __init__(self, spec: LoopSpec, design: Design, load: Load, shared: dict[str, Any],
+                 diagrams: Diagrams | None = None) -> None:
         self.spec, self.design, self.load, self.shared = spec, design, load, shared
+        self._diagrams = diagrams
         self._cache: dict[str, Any] = {}
+
+    @property
+    def diagrams(self) -> Diagrams:
+        """Where this scenario's open block diagrams are kept."""
+        if self._diagrams is None:
+            from ..loop.diagram import Diagrams
+
+            self._diagrams = Diagrams()
+        return self._diagrams
 
     def cached(self, key: str, make: Callable[[], Any], shared: bool = False) -> Any:
         """``make()``, computed once per scenario and then recalled by ``key``.
@@ -144,7 +165,8 @@ class ControlScenario:
         """The loaded closed loop, inputs ``(r, d, n, n_dot)``, outputs ``(y, u)``."""
         from ..loop.systems import closed_loop
 
-        return self.cached("closed_loop", lambda: closed_loop(self.spec, self.design, self.load))
+        return self.cached("closed_loop",
+                           lambda: closed_loop(self.spec, self.design, self.load, self.diagrams))
 
     def margins(self) -> tuple[float, float, float]:
         """Min PM [deg], min DM [s] and the gain margin [dB] closest to 0 dB of ``L``."""
@@ -155,7 +177,7 @@ class ControlScenario:
 
         from ..loop.measured_systems import loop_gain
 
-        L = loop_gain(self.spec, self.design, self.load)  # on a measured plant: an FRD of the data
+        L = loop_gain(self.spec, self.design, self.load, self.diagrams)  # measured plant: an FRD of the data
         with np.errstate(all="ignore"):  # its polynomial route can overflow for high orders: then the
             margins = ct.stability_margins(L, returnall=True)  # values disagree and the check says so
         gm, pm, _, wpc, wgc, _ = (np.atleast_1d(v) for v in margins)
@@ -183,12 +205,13 @@ class ControlScenario:
         from ..loop.systems import closed_loop
 
         if nominal:
-            return self.cached(f"hinf:nominal:{out}/{inp}",
-                             lambda: hinf_norm(closed_loop(self.spec, self.design, None), out, inp),
-                             shared=True)
+            nominal_loop = lambda: closed_loop(self.spec, self.design, None, self.diagrams)  # noqa: E731
+            return self.cached(f"hinf:nominal:{out}/{inp}", lambda: hinf_norm(nominal_loop(), out, inp),
+                               shared=True)
         if self.spec.measured is not None:
             name = {("y", "r"): "H_ry", ("y", "d"): "H_dy", ("u", "r"): "H_ru"}[(out, inp)]
-            return self.cached(f"hinf:{out}/{inp}", lambda: map_peak(self.spec, self.design, self.load, name))
+            return self.cached(f"hinf:{out}/{inp}", lambda: map_peak(self.spec, self.design, self.load, name,
+                                                                       self.diagrams))
         return self.cached(f"hinf:{out}/{inp}", lambda: hinf_norm(self.closed_loop(), out, inp))
 
     def bandwidth(self) -> float:
@@ -206,7 +229,7 @@ class ControlScenario:
         if abs(dc) <= 1e-9:
             return math.nan
         if self.spec.measured is not None:
-            h = map_function(self.spec, "H_ry", self.design, self.load)
+            h = map_function(self.spec, "H_ry", self.design, self.load, self.diagrams)
             return first_dense_crossing(lambda w: np.abs(h(w)), level)
         cl = self.closed_loop()
         if self.spec.delay > 0.0:  # the polynomial margin route is ill-conditioned with the Pade block
@@ -241,13 +264,15 @@ def peak_of(h: Callable[[np.ndarray], np.ndarray], dc: float, grid: np.ndarray =
     return max(refined_max(lambda w: np.abs(h(w)), grid), abs(dc))
 
 
-def map_peak(spec: LoopSpec, design: Design, load: Load | None, name: str) -> float:
+def map_peak(spec: LoopSpec, design: Design, load: Load | None, name: str,
+             diagrams: Diagrams | None = None) -> float:
     """``sup |H|`` of one map through the block-diagram systems (DC by Richardson extrapolation).
 
     On a measured plant the maps that see it are closed around the data (:mod:`seaopt.loop.measured_systems`).
+    ``diagrams``: where the open block diagrams are kept (:mod:`seaopt.loop.diagram`).
     """
     from ..loop.measured_systems import map_function
 
-    h = map_function(spec, name, design, load)
+    h = map_function(spec, name, design, load, diagrams)
     re = h(np.array([EPS_DC, 2.0 * EPS_DC])).real
     return peak_of(h, float((4.0 * re[0] - re[1]) / 3.0))

@@ -94,7 +94,7 @@ class Passive(Goal):
     def control(self, c: ControlScenario) -> float:
         from ..loop.systems import map_response_function
 
-        h = map_response_function(c.spec, "H_qly", c.design, c.load)
+        h = map_response_function(c.spec, "H_qly", c.design, c.load, c.diagrams)
         return -refined_max(lambda w: -port_cosine(h(w)), in_band(DENSE, *self.band))
 
     def sampled(self, b: GuessBatch, load: Any) -> np.ndarray:

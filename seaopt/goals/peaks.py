@@ -46,7 +46,7 @@ class PeakGoal(Goal):
         return float(getattr(s.metrics, self.metric_field))
 
     def control(self, c: ControlScenario) -> float:
-        return float(db(map_peak(c.spec, c.design, c.load, self.map_name)))
+        return float(db(map_peak(c.spec, c.design, c.load, self.map_name, c.diagrams)))
 
     def sampled(self, b: GuessBatch, load: Any) -> np.ndarray:
         return np.asarray(db(np.abs(b.response(self.map_name, load)).max(axis=1)))

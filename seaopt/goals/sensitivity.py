@@ -88,7 +88,7 @@ class ShiftedPeakGoal(Goal):
     def control(self, c: ControlScenario) -> float:
         from ..loop.systems import map_response_function
 
-        h = map_response_function(c.spec, self.map_name, c.design, c.load)
+        h = map_response_function(c.spec, self.map_name, c.design, c.load, c.diagrams)
         near = h(np.array([EPS_DC, 2.0 * EPS_DC]))
         dc = float((4.0 * near[0].real - near[1].real) / 3.0)  # Richardson, as every DC value of this route
         if abs(near[0]) > 1.5 * abs(near[1]):  # |h| ~ 1 / w: a pole at the origin (H_nu, free load)
@@ -327,7 +327,7 @@ class DiskMargin(ShiftedPeakGoal):
 
         from ..loop.systems import loop_gain_system
 
-        loop = loop_gain_system(c.spec, c.design, c.load)
+        loop = loop_gain_system(c.spec, c.design, c.load, c.diagrams)
 
         def alpha(w: np.ndarray) -> np.ndarray:
             return np.asarray(ct.disk_margins(loop, np.atleast_1d(w), skew=self.skew, returnall=True)[0],

@@ -15,8 +15,9 @@ from .controller import Design
 from .model import Load, loaded_plant
 from .poly import polyadd, polymul
 from .responses import LoopSpec
+from .sampled import expected_origin_poles
 
-__all__ = ["characteristic_polynomial", "characteristic_coefficients"]
+__all__ = ["characteristic_polynomial", "characteristic_coefficients", "batch_stable"]
 
 
 def characteristic_polynomial(spec: LoopSpec, design: Design, load: Load | None) -> np.ndarray:
@@ -62,3 +63,42 @@ def characteristic_coefficients(
         return polyadd(Dp, polymul(Np, c))
     Nq, Dq, Sq = filt.num(wc), filt.den(wc), filt.complement_num(wc)
     return polyadd(polymul(Sq, Dp, Nn), polymul(Np, polyadd(polymul(Nq, Dn), polymul(c, Dq, Nn))))
+
+
+def batch_stable(spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
+                 load: Load | None) -> np.ndarray:
+    """The delay-free stability verdict of many designs at once, one boolean per design.
+
+    The verdict of :func:`seaopt.loop.metrics.stability` without a delay: every root of ``chi``
+    has ``Re < 0`` once the origin poles the load explains
+    (:func:`seaopt.loop.sampled.expected_origin_poles`) are taken out, and exactly those sit at
+    the origin. Exact zeros are counted on the coefficients, not found by an eigenvalue routine; the
+    other roots are the eigenvalues of the stacked companion matrices (one LAPACK call).
+    """
+    n = np.asarray(Kp).size
+    pair = None if load is None else (load.I_l, load.d_l)
+    cols = characteristic_coefficients(spec, np.asarray(Kp, float), np.asarray(Kd, float),
+                                       np.asarray(wc, float), pair)
+    c = np.stack([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in cols], axis=1)
+    while c.shape[1] > 1 and not np.any(c[:, 0]):
+        c = c[:, 1:]  # structural leading zeros (a plant coefficient that is 0)
+    expected = expected_origin_poles(load, spec.filt.active)
+    zero = c == 0.0
+    trailing = np.argmin(zero[:, ::-1], axis=1)  # exact zeros at the end: roots at the origin
+    trailing = np.where(zero.all(axis=1), c.shape[1], trailing)
+    explained = trailing == expected
+    c = c[:, : c.shape[1] - expected]
+    if c.shape[1] == 1:  # no roots left
+        return explained
+    abscissa = np.full(n, np.inf)
+    lead = explained & (c[:, 0] != 0.0)
+    if np.any(lead):
+        deg = c.shape[1] - 1
+        comp = np.zeros((int(lead.sum()), deg, deg))
+        comp[:, 0, :] = -c[lead, 1:] / c[lead, :1]
+        comp[:, np.arange(1, deg), np.arange(deg - 1)] = 1.0
+        abscissa[lead] = np.max(np.linalg.eigvals(comp).real, axis=1)
+    for i in np.flatnonzero(explained & ~lead):  # a leading coefficient that vanishes here only
+        roots = np.roots(c[i])
+        abscissa[i] = float(np.max(roots.real)) if roots.size else -np.inf
+    return explained & (abscissa < 0.0)

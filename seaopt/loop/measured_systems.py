@@ -21,6 +21,7 @@ import control as ct
 import numpy as np
 
 from .controller import Design
+from .diagram import Diagrams
 from .model import Load
 from .responses import LoopSpec
 from .statespace import channel_response
@@ -73,15 +74,15 @@ def _closed(name: str, p: np.ndarray, k_r: np.ndarray, k_c: np.ndarray) -> np.nd
             "L": p * k_c, "S": 1.0 / den, "T": p * k_c / den, "H_nu": -k_c / den}[name]
 
 
-def map_function(spec: LoopSpec, name: str, design: Design,
-                 load: Load | None = None) -> Callable[[np.ndarray], np.ndarray]:
+def map_function(spec: LoopSpec, name: str, design: Design, load: Load | None = None,
+                 diagrams: Diagrams | None = None) -> Callable[[np.ndarray], np.ndarray]:
     """``omega -> H(j omega)`` through python-control: on the data where the map sees the plant.
 
     Without a measured plant, for the nominal loop and for ``H_qly`` this is
-    :func:`seaopt.loop.systems.map_response_function` itself.
+    :func:`seaopt.loop.systems.map_response_function` itself (``diagrams`` as there).
     """
     if spec.measured is None or load is None or name == "H_qly":
-        return map_response_function(spec, name, design, load)
+        return map_response_function(spec, name, design, load, diagrams)
     plant = plant_frd(spec, load)
 
     def response(omega: np.ndarray) -> np.ndarray:
@@ -92,10 +93,14 @@ def map_function(spec: LoopSpec, name: str, design: Design,
     return response
 
 
-def loop_gain(spec: LoopSpec, design: Design, load: Load | None = None) -> ct.LTI:
-    """``L`` for :func:`control.stability_margins`: an FRD on the measured plant's points, else a system."""
+def loop_gain(spec: LoopSpec, design: Design, load: Load | None = None,
+              diagrams: Diagrams | None = None) -> ct.LTI:
+    """``L`` for :func:`control.stability_margins`: an FRD on the measured plant's points, else a system.
+
+    ``diagrams``: where the model's open block diagrams are kept (:mod:`seaopt.loop.diagram`).
+    """
     if spec.measured is None or load is None:
-        return loop_gain_system(spec, design, load)
+        return loop_gain_system(spec, design, load, diagrams)
     plant = plant_frd(spec, load)
     w = np.asarray(plant.omega, dtype=float)
     _, k_c = controller_response(spec, design, w)

@@ -361,6 +361,19 @@ def _delay(spec: LoopSpec, s: np.ndarray) -> np.ndarray | None:
     return np.exp(-spec.delay * s) if spec.delay > 0.0 else None
 
 
+def batch_factors(spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray, omega: np.ndarray,
+                  load: Load | None = None) -> Factors:
+    """:class:`Factors` of many designs at once, each of shape ``(n_designs, n_omega)`` or broadcastable."""
+    s = 1j * np.asarray(omega, dtype=float)[None, :]
+    col = [np.asarray(v, dtype=float)[:, None] for v in (Kp, Kd, wc)]
+
+    def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
+        return polyval(num, s) / polyval(den, s) + 0.0 * s
+
+    corr = None if load is None or spec.correction is None else spec.correction.at(s.imag, load.I_l)
+    return build_factors(spec, ratio, col[0], col[1], col[2], _load_pair(load), _delay(spec, s), corr)
+
+
 def batch_response(
     spec: LoopSpec,
     name: str,
@@ -369,22 +382,17 @@ def batch_response(
     wc: np.ndarray,
     omega: np.ndarray,
     load: Load | None = None,
+    factors: Factors | None = None,
 ) -> np.ndarray:
     """One map for many designs at once, shape ``(n_designs, n_omega)``.
 
     ``Kp``, ``Kd`` and ``wc`` are 1-D arrays of equal length; the same written-once
     formula is evaluated with numpy broadcasting (used by the gridded initial guess).
+    ``factors``: :func:`batch_factors` of these designs, if the caller has them already.
     """
     fn = _check_map(name)
-    s = 1j * np.asarray(omega, dtype=float)[None, :]
-    col = [np.asarray(v, dtype=float)[:, None] for v in (Kp, Kd, wc)]
-
-    def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
-        return polyval(num, s) / polyval(den, s) + 0.0 * s
-
-    corr = None if load is None or spec.correction is None else spec.correction.at(s.imag, load.I_l)
-    f = build_factors(spec, ratio, col[0], col[1], col[2], _load_pair(load), _delay(spec, s), corr)
-    return np.broadcast_to(np.asarray(fn(f), dtype=complex), (col[0].shape[0], s.shape[1]))
+    f = batch_factors(spec, Kp, Kd, wc, omega, load) if factors is None else factors
+    return np.broadcast_to(np.asarray(fn(f), dtype=complex), (np.asarray(Kp).size, np.asarray(omega).size))
 
 
 def frequency_responses(

@@ -141,16 +141,24 @@ def comparison_text(rows: Sequence[tuple[str, Evaluation]]) -> str:
     return format_table(header, body)
 
 
+def _guess_line(result: TuneResult) -> str:
+    g = result.initial_guess
+    where = f"Kp = {g.Kp:.4g}, Kd = {g.Kd:.4g} s, wc = {g.wc:.4g} rad/s"
+    if not result.guess_searched:
+        return f"initial guess: the warm start given ({where}); no grid searched"
+    return (f"initial guess (grid, {'feasible' if result.guess_feasible else 'NO feasible point'}): "
+            f"{where}, objective {g.objective:.4g}")
+
+
 def tune_text(result: TuneResult, comparison: Sequence[tuple[str, Evaluation]]) -> str:
     """Human summary of a :class:`~seaopt.tuning.solve.TuneResult` with a comparison table."""
-    s, g = result.solver, result.initial_guess
+    s = result.solver
     lines = [
         f"problem {result.problem}: {result.status.upper()} - {result.message}",
         f"solver {s.name}: {s.return_status} after {s.iterations} iterations; "
         f"build {s.build_s:.3f} s, solve {s.solve_s:.3f} s ({s.solves} solve(s), {s.refinements} "
         "refinement(s) after the exact check)",
-        f"initial guess (10 x 10 grid, {'feasible' if result.guess_feasible else 'NO feasible point'}): "
-        f"Kp = {g.Kp:.4g}, Kd = {g.Kd:.4g} s, wc = {g.wc:.4g} rad/s, objective {g.objective:.4g}",
+        _guess_line(result),
         "sampled vs exact: " + ", ".join(f"{k} {a:.6g} / {b:.6g}" for k, (a, b) in result.sampled.items())
         + f" (max relative error {result.max_sampling_error:.1e})",
         "binding goals (Lagrange multiplier): "

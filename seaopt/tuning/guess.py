@@ -19,10 +19,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..goals.batch import GuessBatch
+from ..loop.characteristic import batch_stable
 from ..loop.metrics import stability
 from ..problem import TuningProblem
 
-__all__ = ["GridPoint", "GridGuess", "Landscape", "landscape", "grid_bounds", "grid_guess"]
+__all__ = ["GridPoint", "GridGuess", "Landscape", "landscape", "grid_bounds", "grid_guess", "warm_guess"]
 
 OMEGA = np.geomspace(1e-1, 1e6, 701)
 
@@ -64,6 +65,11 @@ class GridGuess:
     def best(self) -> GridPoint:
         """The start point."""
         return self.starts[0]
+
+    @property
+    def searched(self) -> bool:
+        """A grid was evaluated (``False`` for :func:`warm_guess`: ``feasible`` then says nothing)."""
+        return self.shape != (0, 0)
 
 
 @dataclass(frozen=True)
@@ -136,7 +142,10 @@ def landscape(
     stable = np.ones(Kp.size, dtype=bool)
     for pb in plants:
         for load in problem.loads:
-            stable &= np.array([stability(pb.spec, d, load).stable for d in pb.designs])
+            stable &= batch_stable(pb.spec, Kp, Kd, wcs, load)
+            if pb.spec.delay > 0.0:  # and the delay margin of the delay-free loop above the delay
+                stable &= np.array([s and stability(pb.spec, d, load).stable
+                                    for s, d in zip(stable, pb.designs, strict=True)])
     slack["stable"] = np.where(stable, 0.0, -1.0)
     dload = problem.objective.design_load
     wb = batch.first_crossing("H_ry", dload, batch.dc("H_ry", dload) / math.sqrt(2))
@@ -190,3 +199,9 @@ def grid_guess(
     else:
         starts = tuple(sorted(points, key=lambda p: (p.violation, p.objective))[:k])
     return GridGuess(points=points, starts=starts, feasible=bool(feasible), shape=shape)
+
+
+def warm_guess(Kp: float, Kd: float, wc: float) -> GridGuess:
+    """The caller's warm start standing in for the grid, which was not searched (shape ``(0, 0)``)."""
+    point = GridPoint(float(Kp), float(Kd), float(wc), math.nan, math.nan, False)
+    return GridGuess(points=(point,), starts=(point,), feasible=False, shape=(0, 0))

@@ -84,7 +84,7 @@ class TuneResult:
     solver : SolverInfo
         Raw IPOPT status, iterations, build and solve times.
     initial_guess : GridPoint
-        The start point from the gridded search.
+        The start point from the gridded search (or the caller's warm start).
     guess_feasible : bool
         Whether any grid point met every sampled goal.
     evaluation : Evaluation
@@ -99,6 +99,9 @@ class TuneResult:
         ``status == "infeasible"`` rests on an exact bound (a certificate), not on a search.
     starts_tried : int
         Starts the NLP was solved from (the first, then restarts from the next best grid points).
+    guess_searched : bool
+        The gridded guess was evaluated; ``False`` when a warm start alone led to a verified design
+        (``initial_guess`` is then that start and ``guess_feasible`` says nothing).
     """
 
     problem: str
@@ -116,6 +119,7 @@ class TuneResult:
     binding: tuple[Binding, ...] = ()
     proven: bool = False
     starts_tried: int = 1
+    guess_searched: bool = True
 
     def __repr__(self) -> str:
         d = self.design
@@ -148,7 +152,8 @@ class TuneResult:
             "objective_is": ("the worst normalised soft goal" if any(r.soft for r in ev.requirements)
                              else "report eq. 14 [s/rad]"),
             "solver": dataclasses.asdict(self.solver),
-            "initial_guess": {**dataclasses.asdict(self.initial_guess), "any_feasible": self.guess_feasible},
+            "initial_guess": {**dataclasses.asdict(self.initial_guess), "any_feasible": self.guess_feasible,
+                              "grid_searched": self.guess_searched},
             "check": {
                 **(check_dict(ev.check) if ev.check else {"agrees": None}),
                 "sampled_vs_exact": {k: {"sampled": a, "exact": b} for k, (a, b) in self.sampled.items()},
@@ -202,7 +207,7 @@ def result_of(
     agrees = ev.check is None or ev.check.agrees
     # evidence of infeasibility without a certificate: IPOPT's local infeasibility somewhere, or no
     # grid point meeting the sampled goals, and no design evaluated in the run meeting them exactly
-    searched = locally_infeasible or not guess.feasible
+    searched = locally_infeasible or (guess.searched and not guess.feasible)
     outcome = "infeasible" if searched and not ev.feasible and info.outcome != "solved" else info.outcome
     status, message = _verdict(raw, ev, outcome, max_err, from_solve, agrees, starts_tried)
     if time_limit_s is not None and status != OPTIMAL and raw.certificate is None:
@@ -213,7 +218,7 @@ def result_of(
         objective=ev.tuned_objective, solver=info, initial_guess=guess.best, guess_feasible=guess.feasible,
         evaluation=ev, sampled=sampled, max_sampling_error=max_err,
         binding=_binding(raw, ev) if from_solve else (), proven=raw.certificate is not None,
-        starts_tried=starts_tried,
+        starts_tried=starts_tried, guess_searched=guess.searched,
     )
 
 

@@ -14,7 +14,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -28,10 +28,13 @@ from ..loop.metrics import scenario_metrics
 from ..problem import Grid, TuningProblem
 from ..problem.budgets import TIME_LIMIT, TIME_LIMIT_DEFAULT
 from .exchange import refined
-from .guess import GridPoint, grid_guess
+from .guess import GridPoint, grid_guess, warm_guess
 from .nlp import Mode, NLPStructure, RawSolve, TuningNLP
 from .result import SolverInfo, TuneResult, result_of
 from .status import IPOPT_STATUS
+
+if TYPE_CHECKING:  # python-control loads where it is used
+    from ..loop.diagram import Diagrams
 
 __all__ = ["Tuner", "tune", "backed_off", "CheckedSolve", "RESTARTS", "TIME_LIMIT_S"]
 
@@ -135,6 +138,7 @@ class Tuner:
         self.builds = 0
         self._nlps: dict[Any, TuningNLP] = {}
         self._fits: dict[Any, DampingFit] = {}
+        self._diagrams: Any = None  # the cross-check's open block diagrams, wired on first use
 
     def fit(self, problem: TuningProblem) -> DampingFit:
         """The damping-rule fit for ``problem``'s plant over ``[0, max(20, Kp_max)]`` (cached)."""
@@ -156,6 +160,14 @@ class Tuner:
             self._nlps[key] = TuningNLP(problem, self.mode, fit, self.damping, self.ipopt_options)
             self.builds += 1
         return self._nlps[key], built
+
+    def diagrams(self) -> Diagrams:
+        """The open block diagrams of the cross-check, kept across this tuner's designs."""
+        if self._diagrams is None:
+            from ..loop.diagram import Diagrams
+
+            self._diagrams = Diagrams()
+        return self._diagrams
 
     def kd_of(self, problem: TuningProblem) -> Any:
         """``K_d`` as a function of ``K_p`` arrays: the fit (mode "rule") or the exact rule."""
@@ -219,22 +231,29 @@ class Tuner:
     ) -> TuneResult:
         """Solve ``problem``: guess, IPOPT, exact check, exchange or refine. See :func:`tune`.
 
-        ``warm``: a design IPOPT starts from as well (e.g. the last round's of a robust loop); the
-        better of its solve and the grid's start's is kept.
+        ``warm``: a design IPOPT starts from instead of the gridded guess (e.g. the last round's of a
+        robust loop). The grid is then searched only if that solve does not end at a design the
+        exact check accepts; its points are the restarts.
         """
         if not isinstance(problem, TuningProblem):
             raise TypeError(f"`problem` must be a TuningProblem (see seaopt.load_problem), "
                             f"got {type(problem).__name__}")
         run = _Run(deadline=time.perf_counter() + self.time_limit_s)
-        guess = grid_guess(problem, self.kd_of(problem), guess_shape, k=starts + restarts)
-        first = list(guess.starts[:starts])
-        if warm is not None:
-            first.insert(0, GridPoint(warm.Kp, warm.Kd, warm.wc, math.nan, math.nan, False))
+        k = starts + restarts
+        if warm is None:
+            guess = grid_guess(problem, self.kd_of(problem), guess_shape, k=k)
+            first, rest = list(guess.starts[:starts]), list(guess.starts[starts:])
+        else:  # the grid is searched only if the warm start does not lead to a verified design
+            guess = warm_guess(warm.Kp, warm.Kd, warm.wc)
+            first, rest = list(guess.starts), []
         raw, ev = self._attempt(problem, first, max_refinements, run)
-        tried, from_solve = starts, True
+        tried, from_solve = len(first), True
         if not _verified(raw, ev) and raw.certificate is None:
+            if not guess.searched:
+                guess = grid_guess(problem, self.kd_of(problem), guess_shape, k=k)
+                rest = list(guess.starts)
             # never report failure while an exactly feasible design is known: the start points too
-            points = list(guess.starts[starts:])
+            points = rest
             at = {p: evaluate(problem, Design(Kp=p.Kp, Kd=p.Kd, wc=p.wc), check=False) for p in guess.starts}
             run.evaluations += list(at.values())
             # restart from exactly feasible grid points first; without one, fewer restarts are worth it
@@ -254,7 +273,7 @@ class Tuner:
                 ev, from_solve = min(feasible, key=lambda e: e.tuned_objective), False
         if check:  # the exact metrics are already computed: only the python-control route is new
             ev = dataclasses.replace(ev, check=cross_check_plants(problem, ev.design, ev.scenarios,
-                                                                  ev.variants))
+                                                                  ev.variants, self.diagrams()))
         info = SolverInfo(
             name=f"ipopt ({self.mode})",
             return_status=raw.return_status,
