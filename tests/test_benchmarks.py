@@ -25,6 +25,7 @@ OUTPUTS = {
     "campaign": ("campaign.md", "campaign.json"),
     "goals": ("goals.md", "goals.json"),
     "robust": ("robust.md", "robust.json"),
+    "pipeline": ("pipeline.md", "pipeline.json"),
 }
 
 
@@ -67,6 +68,12 @@ def test_quick_run(name, load, tmp_path, capsys):
         assert data["uncertain"]["status"] == "robust" and data["uncertain"]["met"] == 20
         labels = [r["label"] for r in data["comparison"]]
         assert labels[-2:] == ["seaopt three-body", "seaopt box-robust"]
+    if name == "pipeline":
+        (paper,) = data["problems"]
+        assert paper["status"] == paper["warm_status"] == "optimal" and paper["same_design_warm"]
+        assert paper["guesses_per_warm_tune"] == 0.0 and paper["solves_per_tune"] >= 1
+        assert paper["baseline"]["evaluations"] > 0
+        assert all(paper["phases_ms"][k] > 0.0 for k in ("guess", "solve", "exact", "cross_check"))
     if name == "scaling":
         assert [s["kind"] for s in data["sweeps"]] == ["points", "loads"]
     if name == "sweep":

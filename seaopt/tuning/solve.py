@@ -184,7 +184,9 @@ class Tuner:
         scenarios = tuple(scenario_metrics(spec, d, load, w) for load in problem.loads)
         variants = tuple(tuple(scenario_metrics(vs, d, load, w) for load in problem.loads)
                          for vs in problem.variant_specs())
-        point = scenario_metrics(spec, d, problem.objective.design_load, w)
+        design_load = problem.objective.design_load  # one of the loads (seaopt.problem.tables)
+        point = next((m for m, ld in zip(scenarios, problem.loads, strict=True) if ld == design_load), None)
+        point = scenario_metrics(spec, d, design_load, w) if point is None else point
         soft = soft_start(problem, d, scenarios, variants)
         return nlp.start(StartContext(d, scenarios, point, soft,
                                       tuple(StartContext(d, v, point, soft) for v in variants)))
