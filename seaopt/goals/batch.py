@@ -111,22 +111,23 @@ def batch_dc_value(spec: LoopSpec, name: str, Kp: np.ndarray, Kd: np.ndarray, wc
 
 
 def _sampled_margins(L: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    lm = np.log(np.abs(L))
+    # every crossing of every design at once; candidates in row-major order, as a loop would see them
     n = L.shape[0]
     pm, dm, gm = np.full(n, np.inf), np.full(n, np.inf), np.full(n, np.inf)
-    for r in range(n):
-        for i in np.flatnonzero(np.sign(lm[r, :-1]) != np.sign(lm[r, 1:])):
-            t = lm[r, i] / (lm[r, i] - lm[r, i + 1])
-            w = omega[i] * (omega[i + 1] / omega[i]) ** t
-            theta = np.angle(L[r, i]) + t * np.angle(L[r, i + 1] / L[r, i])
-            theta = (theta + math.pi) % (2 * math.pi) - math.pi
-            pm[r] = min(pm[r], 180.0 - abs(math.degrees(theta)))
-            dm[r] = min(dm[r], ((theta + math.pi) % (2 * math.pi)) / w)
-        im = L[r].imag
-        for i in np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:])):
-            t = im[i] / (im[i] - im[i + 1])
-            re = L[r, i].real + t * (L[r, i + 1].real - L[r, i].real)
-            if re < 0.0:
-                g = -20.0 * math.log10(-re)
-                gm[r] = g if abs(g) < abs(gm[r]) else gm[r]
+    lm = np.log(np.abs(L))
+    r, i = np.nonzero(np.sign(lm[:, :-1]) != np.sign(lm[:, 1:]))
+    t = lm[r, i] / (lm[r, i] - lm[r, i + 1])
+    w = omega[i] * (omega[i + 1] / omega[i]) ** t
+    theta = np.angle(L[r, i]) + t * np.angle(L[r, i + 1] / L[r, i])
+    theta = (theta + math.pi) % (2 * math.pi) - math.pi
+    np.minimum.at(pm, r, 180.0 - np.abs(np.degrees(theta)))
+    np.minimum.at(dm, r, ((theta + math.pi) % (2 * math.pi)) / w)
+    im = L.imag
+    r, i = np.nonzero(np.sign(im[:, :-1]) != np.sign(im[:, 1:]))
+    t = im[r, i] / (im[r, i] - im[r, i + 1])
+    re = L[r, i].real + t * (L[r, i + 1].real - L[r, i].real)
+    for row, value in zip(r[re < 0.0], re[re < 0.0], strict=True):  # the one closest to 0 dB
+        g = -20.0 * math.log10(-value)
+        if abs(g) < abs(gm[row]):
+            gm[row] = g
     return pm, dm, gm
