@@ -36,11 +36,14 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+import casadi as ca
 import numpy as np
 from _common import jsonable, machine, md_table  # benchmarks/_common.py, beside this script
 from scipy import optimize
 
 from seaopt import evaluate
+from seaopt.goals.control import ControlScenario, first_dense_crossing
+from seaopt.loop import systems
 from seaopt.problem import TuningProblem, load_problem
 from seaopt.tuning import solve as solve_module
 from seaopt.tuning.guess import grid_guess, landscape
@@ -129,6 +132,53 @@ def baseline(problem: TuningProblem, tuner: Tuner) -> tuple[float, float, float,
     return float(np.clip(r.x[0], *b.Kp)), float(np.clip(r.x[1], wc_lo, b.wc[1])), seconds, len(cache)
 
 
+def ipopt_per_iteration(n_x: int, n_g: int, repeats: int = 15) -> float:
+    """IPOPT's own cost per iteration [ms] on a trivial NLP of the same size, with seaopt's options.
+
+    ``n_x`` variables, ``n_g`` rows linear in them plus a small quadratic term: the callbacks cost
+    next to nothing, so what remains is IPOPT and CasADi's per-iteration work.
+    """
+    x = ca.SX.sym("x", n_x)
+    A = np.random.default_rng(0).normal(size=(n_g, n_x))
+    nlp = {"x": x, "f": ca.sumsqr(x - 1.0), "g": ca.mtimes(A, x) + 0.01 * ca.sumsqr(x)}
+    solver = ca.nlpsol("floor", "ipopt", nlp, {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                                                "ipopt.tol": 1e-10, "ipopt.mu_strategy": "adaptive"})
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        solver(x0=np.zeros(n_x), lbg=-10.0, ubg=1.0)
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times) / max(int(solver.stats()["iter_count"]), 1)
+
+
+def _qly_crossing(spec: Any, design: Any, load: Any, kept: Any) -> float:
+    qly = systems.map_response_function(spec, "H_qly", design, load, kept)
+    return first_dense_crossing(lambda w: np.abs(qly(w)), 1.0)
+
+
+def cross_check_parts(problem: TuningProblem, tuner: Tuner, design: Any, repeats: int) -> dict[str, float]:
+    """Median [ms] of each python-control piece the cross-check of ``design`` uses, at the first load."""
+    spec, load, kept = problem.spec(), problem.loads[0], tuner.diagrams()
+    parts: dict[str, Callable[[], Any]] = {
+        "close one kept diagram (LFT)": lambda: systems.closed_loop(spec, design, load, kept),
+        "H-inf norm (norm + refined scan)": lambda: ControlScenario(spec, design, load, {}, kept).hinf(
+            "u", "r", nominal=True),
+        "margins (stability_margins)": lambda: ControlScenario(spec, design, load, {}, kept).margins(),
+        "bandwidth": lambda: ControlScenario(spec, design, load, {}, kept).bandwidth(),
+        "transparency crossing (scan)": lambda: _qly_crossing(spec, design, load, kept),
+    }
+    out = {}
+    for name, fn in parts.items():
+        fn()
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t0)
+        out[name] = 1e3 * statistics.median(times)
+    return out
+
+
 def _stats(xs: list[float]) -> dict[str, float]:
     return {"median_ms": 1e3 * statistics.median(xs), "min_ms": 1e3 * min(xs), "max_ms": 1e3 * max(xs)}
 
@@ -162,7 +212,9 @@ def bench(path: Path, repeats: int) -> dict[str, Any]:
         runs["baseline"].append(seconds)
     base_ev = evaluate(problem, Kp=kp, Kd=max(float(tuner.kd_of(problem)(kp)), 0.0), wc=wc, check=False)
     per_call = {k: 1e3 * phases.seconds[k] / repeats for k in PHASES}
+    nlp.solve(x0, backed, stated=problem)  # the solve whose callbacks are reported
     ipopt = nlp.solver.stats()
+    n_x, n_g = nlp.solver.nnz_in("x0"), nlp.solver.nnz_in("lbg")
     return {
         "problem": path.stem, "build_s": build_s, "status": result.status, "warm_status": warm.status,
         "design": result.design.as_dict(), "objective": result.objective,
@@ -171,8 +223,10 @@ def bench(path: Path, repeats: int) -> dict[str, Any]:
         "phases_ms": per_call, "other_ms": 1e3 * statistics.median(runs["tune"]) - sum(per_call.values()),
         "solves_per_tune": phases.calls["solve"] / repeats,
         "guesses_per_warm_tune": warm_phases.calls["guess"] / repeats,
-        "ipopt": {"iterations": int(ipopt.get("iter_count", -1)),
+        "ipopt": {"iterations": int(ipopt.get("iter_count", -1)), "n_x": n_x, "n_g": n_g,
+                  "per_iteration_floor_ms": ipopt_per_iteration(n_x, n_g),
                   **{k: 1e3 * float(v) for k, v in ipopt.items() if k.startswith("t_wall_nlp")}},
+        "cross_check_parts_ms": cross_check_parts(problem, tuner, result.design, repeats),
         "baseline": {"objective": base_ev.objective, "feasible": base_ev.feasible, "evaluations": n_eval,
                      "gap": (base_ev.objective - result.objective) / result.objective},
     }
@@ -228,6 +282,16 @@ def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
                f"{r['solves_per_tune']:g}", str(r["ipopt"]["iterations"]),
                *(f"{r['ipopt'].get(f't_wall_nlp_{k}', math.nan):.3g}" for k in ("hess_l", "jac_g", "g"))]
               for r in rows]
+    floors = []
+    for r in rows:
+        ip = r["ipopt"]
+        callbacks = sum(v for k, v in ip.items() if k.startswith("t_wall_nlp"))
+        per_it = ip["per_iteration_floor_ms"]
+        floors.append([r["problem"], f"{ip['n_x']} x {ip['n_g']}", str(ip["iterations"]), f"{callbacks:.3g}",
+                       f"{per_it:.3g}", f"{callbacks + per_it * ip['iterations']:.3g}",
+                       _cell(r["times"]["solve"])])
+    parts = [[r["problem"], *(f"{v:.3g}" for v in r["cross_check_parts_ms"].values())] for r in rows]
+    part_names = list(rows[0]["cross_check_parts_ms"]) if rows else []
     return "\n".join([
         *head,
         md_table(["problem", "status", "build [s]", "tune [ms]", "warm [ms]", "solve [ms]", "baseline [ms]",
@@ -235,6 +299,12 @@ def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
         "Phases of one tune [ms] (mean per tune), and the last solve's callbacks inside IPOPT [ms]:", "",
         md_table(["problem", *PHASES, "other", "solves per tune", "IPOPT iterations", "hess_l", "jac_g", "g"],
                  phases), "",
+        "The solve's floor: its callbacks (Hessian, Jacobian, rows) plus IPOPT's own work per iteration, "
+        "measured on a trivial NLP of the same size (linear rows, the same options) [ms]:", "",
+        md_table(["problem", "variables x rows", "iterations", "callbacks", "IPOPT per iteration",
+                  "callbacks + iterations x per iteration", "solve measured"], floors), "",
+        "The cross-check's pieces at the first load, each timed alone on the kept diagrams [ms]:", "",
+        md_table(["problem", *part_names], parts), "",
         "Targets:", "",
         md_table(["quantity", "target", "measured", "verdict"], verdicts(rows)),
     ])
