@@ -40,3 +40,16 @@ def test_shared_factors_give_the_maps_of_separate_evaluations():
         want = batch_response(spec, name, KP, KD, WC, omega, load)
         np.testing.assert_array_equal(batch.response(name, load), want)
     assert [d.Kp for d in batch.designs] == KP.tolist()
+
+
+@pytest.mark.parametrize("name", sorted(SPECS))
+def test_a_grid_batch_gives_the_flat_batch_numbers(name):
+    spec, omega = SPECS[name], np.geomspace(0.1, 1e5, 40)
+    kp, kd, wc = np.array([0.0, 2.0, 9.0]), np.array([0.01, 0.02, 0.0]), np.array([1.0, 50.0, 400.0, 1500.0])
+    flat = (np.repeat(kp, wc.size), np.repeat(kd, wc.size), np.tile(wc, kp.size))
+    grid = GuessBatch(spec, *flat, omega, (kp[:, None], kd[:, None], wc[None, :]))
+    plain = GuessBatch(spec, *flat, omega)
+    for load in (None, Load(I_l=0.04)):
+        for m in MAPS:
+            np.testing.assert_array_equal(grid.response(m, load), plain.response(m, load))
+    assert grid.response("H_ry", None).shape == (kp.size * wc.size, omega.size)

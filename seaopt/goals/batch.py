@@ -32,11 +32,16 @@ class GuessBatch:
         One entry per design.
     omega : numpy.ndarray
         The sampling grid [rad/s].
+    grid : (numpy.ndarray, numpy.ndarray, numpy.ndarray), optional
+        ``Kp``, ``Kd``, ``wc`` as arrays that broadcast to the designs in C order (e.g. shapes
+        ``(N1, 1)``, ``(N1, 1)``, ``(1, N2)``): the responses are then evaluated factor by factor
+        on the tunables each depends on, with the same numbers.
     """
 
     def __init__(self, spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
-                 omega: np.ndarray) -> None:
+                 omega: np.ndarray, grid: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> None:
         self.spec, self.Kp, self.Kd, self.wc, self.omega = spec, Kp, Kd, wc, omega
+        self._grid = (Kp, Kd, wc) if grid is None else grid
         self._cache: dict[Hashable, Any] = {}
 
     @property
@@ -69,10 +74,10 @@ class GuessBatch:
 
     def response(self, name: str, load: Load | None) -> np.ndarray:
         """``H(j omega)`` of every design, shape ``(designs, omega)``; ``load=None``: the nominal loop."""
-        factors = self.cached(("factors", load), lambda: batch_factors(self.spec, self.Kp, self.Kd, self.wc,
-                                                                       self.omega, load))
-        return self.cached(("resp", name, load), lambda: batch_response(self.spec, name, self.Kp, self.Kd,
-                                                                        self.wc, self.omega, load, factors))
+        factors = self.cached(("factors", load),
+                              lambda: batch_factors(self.spec, *self._grid, self.omega, load))
+        return self.cached(("resp", name, load), lambda: batch_response(self.spec, name, *self._grid,
+                                                                        self.omega, load, factors))
 
     def dc(self, name: str, load: Load | None) -> np.ndarray:
         """Exact DC values of every design (:func:`batch_dc_value`)."""

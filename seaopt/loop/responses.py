@@ -363,9 +363,16 @@ def _delay(spec: LoopSpec, s: np.ndarray) -> np.ndarray | None:
 
 def batch_factors(spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray, omega: np.ndarray,
                   load: Load | None = None) -> Factors:
-    """:class:`Factors` of many designs at once, each of shape ``(n_designs, n_omega)`` or broadcastable."""
-    s = 1j * np.asarray(omega, dtype=float)[None, :]
-    col = [np.asarray(v, dtype=float)[:, None] for v in (Kp, Kd, wc)]
+    """:class:`Factors` of many designs at once, the frequency on a new last axis.
+
+    ``Kp``, ``Kd`` and ``wc`` broadcast against each other (1-D of equal length, or e.g.
+    ``(N1, 1)``, ``(N1, 1)`` and ``(1, N2)`` for a grid: each factor is then evaluated only on
+    the tunables it depends on, ``Q`` once per ``w_c``).
+    """
+    params = [np.asarray(v, dtype=float) for v in (Kp, Kd, wc)]
+    nd = max(v.ndim for v in params)
+    s = 1j * np.asarray(omega, dtype=float).reshape((1,) * nd + (-1,))
+    col = [v.reshape(v.shape + (1,) * (nd - v.ndim + 1)) for v in params]
 
     def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
         return polyval(num, s) / polyval(den, s) + 0.0 * s
@@ -386,13 +393,17 @@ def batch_response(
 ) -> np.ndarray:
     """One map for many designs at once, shape ``(n_designs, n_omega)``.
 
-    ``Kp``, ``Kd`` and ``wc`` are 1-D arrays of equal length; the same written-once
-    formula is evaluated with numpy broadcasting (used by the gridded initial guess).
-    ``factors``: :func:`batch_factors` of these designs, if the caller has them already.
+    ``Kp``, ``Kd`` and ``wc`` broadcast against each other (as in :func:`batch_factors`); the
+    designs are their broadcast, flattened in C order. The same written-once formula is
+    evaluated with numpy broadcasting (used by the gridded initial guess). ``factors``:
+    :func:`batch_factors` of these designs, if the caller has them already.
     """
     fn = _check_map(name)
     f = batch_factors(spec, Kp, Kd, wc, omega, load) if factors is None else factors
-    return np.broadcast_to(np.asarray(fn(f), dtype=complex), (np.asarray(Kp).size, np.asarray(omega).size))
+    shape = np.broadcast_shapes(*(np.shape(v) for v in (Kp, Kd, wc)))
+    n_omega = np.asarray(omega).size
+    h = np.broadcast_to(np.asarray(fn(f), dtype=complex), (*shape, n_omega))
+    return h.reshape(-1, n_omega)
 
 
 def frequency_responses(

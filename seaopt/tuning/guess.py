@@ -117,13 +117,16 @@ def landscape(
         1-D grids of ``K_p`` [-] and ``w_c`` [rad/s] (``w_c > 0``).
     """
     spec = problem.spec()
-    KP, WC = np.meshgrid(np.asarray(kp, float), np.asarray(wc, float), indexing="ij")
+    kp1, wc1 = np.asarray(kp, float), np.asarray(wc, float)
+    KP, WC = np.meshgrid(kp1, wc1, indexing="ij")
     Kp, wcs = KP.ravel(), WC.ravel()
     # a fit can dip below 0 between its samples; K_d >= 0 is physical
-    Kd = np.clip(np.asarray(kd_of(Kp), dtype=float).ravel(), 0.0, None)
-    batch = GuessBatch(spec, Kp, Kd, wcs, OMEGA)
+    kd1 = np.clip(np.asarray(kd_of(kp1), dtype=float).ravel(), 0.0, None)
+    Kd = np.repeat(kd1, wc1.size)  # K_d depends on K_p alone: the same numbers, row by row
+    grid = (kp1[:, None], kd1[:, None], wc1[None, :])  # Q is evaluated once per w_c, C once per K_p
+    batch = GuessBatch(spec, Kp, Kd, wcs, OMEGA, grid)
     # every plant variant is a set of scenarios too (a goal of the nominal loop alone: nominal only)
-    plants = [batch, *(GuessBatch(vs, Kp, Kd, wcs, OMEGA) for vs in problem.variant_specs())]
+    plants = [batch, *(GuessBatch(vs, Kp, Kd, wcs, OMEGA, grid) for vs in problem.variant_specs())]
     slack: dict[str, np.ndarray] = {}
     soft = np.zeros(Kp.size)  # the worst normalised value of the soft goals
     for goal in problem.requirements:
