@@ -194,10 +194,12 @@ def bench(path: Path, repeats: int) -> dict[str, Any]:
     x0 = tuner.start(nlp, problem, grid_guess(problem, tuner.kd_of(problem)).best)
     backed = backed_off(problem)
     runs: dict[str, list[float]] = defaultdict(list)
-    phases, warm_phases = Phases(), Phases()
+    per_tune: list[Phases] = []
+    warm_phases = Phases()
     result = first
     for _ in range(repeats):
-        with phases.timing():
+        per_tune.append(Phases())
+        with per_tune[-1].timing():
             t = time.perf_counter()
             result = tuner.tune(problem)
             runs["tune"].append(time.perf_counter() - t)
@@ -211,7 +213,7 @@ def bench(path: Path, repeats: int) -> dict[str, Any]:
         kp, wc, seconds, n_eval = baseline(problem, tuner)
         runs["baseline"].append(seconds)
     base_ev = evaluate(problem, Kp=kp, Kd=max(float(tuner.kd_of(problem)(kp)), 0.0), wc=wc, check=False)
-    per_call = {k: 1e3 * phases.seconds[k] / repeats for k in PHASES}
+    per_call = {k: 1e3 * statistics.median(ph.seconds[k] for ph in per_tune) for k in PHASES}
     nlp.solve(x0, backed, stated=problem)  # the solve whose callbacks are reported
     ipopt = nlp.solver.stats()
     n_x, n_g = nlp.solver.nnz_in("x0"), nlp.solver.nnz_in("lbg")
@@ -221,7 +223,7 @@ def bench(path: Path, repeats: int) -> dict[str, Any]:
         "same_design_warm": abs(warm.objective - result.objective) <= 1e-9 * abs(result.objective),
         "times": {k: _stats(v) for k, v in runs.items()},
         "phases_ms": per_call, "other_ms": 1e3 * statistics.median(runs["tune"]) - sum(per_call.values()),
-        "solves_per_tune": phases.calls["solve"] / repeats,
+        "solves_per_tune": statistics.median(ph.calls["solve"] for ph in per_tune),
         "guesses_per_warm_tune": warm_phases.calls["guess"] / repeats,
         "ipopt": {"iterations": int(ipopt.get("iter_count", -1)), "n_x": n_x, "n_g": n_g,
                   "per_iteration_floor_ms": ipopt_per_iteration(n_x, n_g),
@@ -296,7 +298,8 @@ def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
         *head,
         md_table(["problem", "status", "build [s]", "tune [ms]", "warm [ms]", "solve [ms]", "baseline [ms]",
                   "baseline / tune", "baseline's objective gap"], times), "",
-        "Phases of one tune [ms] (mean per tune), and the last solve's callbacks inside IPOPT [ms]:", "",
+        "Phases of one tune [ms] (medians over the repeats; other = the tune's median minus their sum), "
+        "and the last solve's callbacks inside IPOPT [ms]:", "",
         md_table(["problem", *PHASES, "other", "solves per tune", "IPOPT iterations", "hess_l", "jac_g", "g"],
                  phases), "",
         "The solve's floor: its callbacks (Hessian, Jacobian, rows) plus IPOPT's own work per iteration, "

@@ -92,3 +92,45 @@ def test_dense_crossing_is_root_found(zeta):
 
     a = 1 - 2 * zeta**2
     assert_allclose(first_dense_crossing(mag, 2**-0.5), math.sqrt(a + math.sqrt(a * a + 1)), rtol=1e-12)
+
+
+def _second_order(wn: float, zeta: float, d: float = 0.0):
+    import control as ct
+
+    return ct.ss(ct.tf([wn * wn], [1.0, 2.0 * zeta * wn, wn * wn]) + d, inputs="u", outputs="y")
+
+
+@pytest.mark.parametrize("zeta", [0.05, 0.3, 0.9])
+def test_hinf_norm_is_the_certified_peak(zeta):
+    from seaopt.goals.control import _below, hinf_norm
+
+    sys = _second_order(100.0, zeta)
+    # sup |G| of a second-order lag: 1 / (2 zeta sqrt(1 - zeta^2)) below zeta = 1/sqrt(2), else 1 (at DC)
+    want = 1.0 / (2.0 * zeta * math.sqrt(1.0 - zeta * zeta)) if zeta < 2 ** -0.5 else 1.0
+    assert_allclose(hinf_norm(sys, "y", "u"), want, rtol=1e-9)
+    assert _below(sys, want * (1.0 + 1e-6))  # the certificate holds just above the norm
+    assert not _below(sys, want * (1.0 - 1e-6))  # and fails just below it
+
+
+def test_hinf_norm_is_not_certified_where_the_scan_falls_short_of_a_peak():
+    from seaopt.goals.control import _below, hinf_norm, refined_max
+    from seaopt.loop.systems import channel_response
+
+    # zeta = 1e-6: the resonance is 2e-6 wide (relative), narrower than the scan's spacing of 5.8e-3;
+    # placed midway between two scan points, the refined search gets within 1e-3 of its top only
+    i = int(np.searchsorted(DENSE, 300.0))
+    sys = _second_order(math.sqrt(DENSE[i] * DENSE[i + 1]), 1e-6)
+    scan = refined_max(lambda w: np.abs(channel_response(sys, "y", "u", w)), DENSE)
+    assert scan < 0.9999 / 2e-6
+    assert not _below(sys, scan * (1.0 + 1e-6))  # the Hamiltonian test sees the missing 1e-3
+    assert hinf_norm(sys, "y", "u") >= scan
+
+
+def test_hinf_norm_at_infinity_comes_from_the_bisection():
+    import control as ct
+
+    from seaopt.goals.control import hinf_norm
+
+    # the supremum is the feedthrough, approached beyond the scan's range: no scan point certifies it
+    sys = ct.ss(ct.tf([-1.0], [1e-8, 1.0]) + 2.0, inputs="u", outputs="y")  # |G| rises to 2 above 1e8 rad/s
+    assert_allclose(hinf_norm(sys, "y", "u"), 2.0, rtol=2e-6)

@@ -87,18 +87,49 @@ def first_dense_crossing(mag: Callable[[np.ndarray], np.ndarray], level: float) 
     return math.nan
 
 
+#: relative margin above the refined scan's maximum at which the Hamiltonian test certifies it
+HINF_CERTIFY_RTOL = 1e-6
+#: an eigenvalue of the Hamiltonian counts as on the imaginary axis within this (relative) distance
+IMAGINARY_RTOL = 1e-8
+
+
 def hinf_norm(sys: ct.StateSpace, out: str, inp: str) -> float:
-    """H-infinity norm of one channel: scipy's route or the refined scan, the larger (both lower bounds)."""
+    """H-infinity norm of one channel: the refined scan's maximum, certified or raised.
+
+    The scan's maximum ``g`` (:data:`DENSE`, refined) is a lower bound. For ``gamma > |D|`` and
+    ``A`` without imaginary-axis eigenvalues, ``||G||_inf >= gamma`` exactly when the Hamiltonian
+    matrix of ``G`` at ``gamma`` has an eigenvalue on the imaginary axis (the test python-control's
+    ``norm(method="scipy")`` bisects on). One test at ``gamma = g (1 + 1e-6)`` finding none shows
+    ``g <= ||G||_inf < gamma``, and ``g`` is returned; otherwise (a peak the scan missed, or a mode
+    on the axis) python-control's bisection runs and the larger of the two is returned.
+    """
     import control as ct
 
     from ..loop.systems import channel_response
 
     siso = sys[sys.output_labels.index(out), sys.input_labels.index(inp)]
+    grid = refined_max(lambda w: np.abs(channel_response(sys, out, inp, w)), DENSE)
+    if _below(siso, grid * (1.0 + HINF_CERTIFY_RTOL)):
+        return grid
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         value = float(ct.norm(siso, "inf", method="scipy"))
-    grid = refined_max(lambda w: np.abs(channel_response(sys, out, inp, w)), DENSE)
     return max(value, grid)
+
+
+def _below(siso: ct.StateSpace, gamma: float) -> bool:
+    """``||siso||_inf < gamma`` shown by the Hamiltonian test (``False``: not shown)."""
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (siso.A, siso.B, siso.C, siso.D))
+    if not A.size or not math.isfinite(gamma) or gamma <= abs(float(D[0, 0])):
+        return False
+    modes = np.linalg.eigvals(A)
+    if np.any(np.abs(modes.real) <= IMAGINARY_RTOL * max(1.0, float(np.max(np.abs(modes))))):
+        return False  # a mode on the axis: the test does not apply
+    r = gamma * gamma - float(D[0, 0]) ** 2
+    Ad = A + (B @ D.T @ C) / r
+    H = np.block([[Ad, (B @ B.T) / r], [-C.T @ (np.eye(1) + (D @ D.T) / r) @ C, -Ad.T]])
+    lam = np.linalg.eigvals(H)
+    return not bool(np.any(np.abs(lam.real) <= IMAGINARY_RTOL * np.maximum(1.0, np.abs(lam))))
 
 
 class ControlScenario:
