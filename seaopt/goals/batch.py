@@ -12,10 +12,11 @@ from typing import Any
 
 import numpy as np
 
+from ..loop.batch_responses import batch_factors, batch_response
 from ..loop.controller import Design
 from ..loop.model import Load
 from ..loop.poly import Leading
-from ..loop.responses import MAP_FUNCTIONS, LoopSpec, batch_factors, batch_response, build_factors
+from ..loop.responses import MAP_FUNCTIONS, LoopSpec, build_factors
 from ..loop.sampled import first_crossings
 
 __all__ = ["GuessBatch"]

@@ -6,11 +6,15 @@ forms of :mod:`seaopt.loop.responses`:
 
 - margins: ``stability_margins(L, returnall=True)`` (every crossover as a polynomial
   root); the delay margin is the least lag over the gain crossovers divided by the frequency;
-- H-infinity norms: ``norm(sys, "inf", method="scipy")`` and the maximum over a dense
-  grid, the larger of the two (both are lower bounds; slycot's linfnorm is not trusted);
+- H-infinity norms: the maximum of a refined scan, certified by one Hamiltonian test, else
+  also ``norm(sys, "inf", method="scipy")`` and the larger of the two (:func:`hinf_norm`;
+  slycot's linfnorm is not trusted);
 - DC values: Richardson extrapolation of ``Re H(j eps)`` (``dcgain`` needs a nonsingular
   ``A``, which the free load's origin mode denies);
-- first crossings: as gain crossovers of ``sys / level`` or on a dense grid.
+- first crossings: as gain crossovers of ``sys / level`` or on the scan, root-found.
+
+The block diagrams are wired once per plant and load and closed per design
+(:mod:`seaopt.loop.diagram`); a :class:`ControlScenario` takes the store that keeps them.
 
 With a loop delay the block diagram carries a Pade approximation of it
 (:data:`seaopt.loop.systems.PADE_ORDER`); its error stays below 1e-7 (relative) up to

@@ -49,7 +49,9 @@ __all__ = [
     "MAP_FUNCTIONS",
     "frequency_response",
     "frequency_responses",
-    "batch_response",
+    "map_formula",
+    "load_pair",
+    "delay_factor",
     "casadi_map",
     "dc_value",
     "casadi_dc_value",
@@ -282,14 +284,16 @@ MAP_FUNCTIONS: dict[str, Callable[[Factors], Any]] = {
 }
 
 
-def _check_map(name: str) -> Callable[[Factors], Any]:
+def map_formula(name: str) -> Callable[[Factors], Any]:
+    """The formula of map ``name`` (one of :data:`MAPS`) on :class:`Factors`; ``ValueError`` otherwise."""
     try:
         return MAP_FUNCTIONS[name]
     except KeyError:
         raise ValueError(f"unknown map {name!r}; choose one of {', '.join(MAPS)}") from None
 
 
-def _load_pair(load: Load | None) -> tuple[float, float] | None:
+def load_pair(load: Load | None) -> tuple[float, float] | None:
+    """``(I_l, d_l)`` of ``load``, or ``None`` for the nominal loop."""
     return None if load is None else (load.I_l, load.d_l)
 
 
@@ -330,8 +334,8 @@ def response_function(
     frequency at a time, hundreds of times per design; a one-element ``omega`` runs the same
     formulas on Python complex numbers, which costs a fraction of one-element arrays.
     """
-    fn = _check_map(name)
-    polys = factor_polynomials(spec, design.Kp, design.Kd, design.wc, _load_pair(load))
+    fn = map_formula(name)
+    polys = factor_polynomials(spec, design.Kp, design.Kd, design.wc, load_pair(load))
     correction = None if load is None else spec.correction
     inertia = 0.0 if load is None else load.I_l
 
@@ -352,58 +356,14 @@ def response_function(
             return polyval(num, s) / polyval(den, s) + 0.0 * s
 
         r = None if correction is None else correction.at(w, inertia)
-        return np.asarray(fn(evaluate_factors(polys, ratio, _delay(spec, s), r)), dtype=complex)
+        return np.asarray(fn(evaluate_factors(polys, ratio, delay_factor(spec, s), r)), dtype=complex)
 
     return response
 
 
-def _delay(spec: LoopSpec, s: np.ndarray) -> np.ndarray | None:
+def delay_factor(spec: LoopSpec, s: np.ndarray) -> np.ndarray | None:
+    """``e^{-sT}`` at the points ``s`` (``None`` without a loop delay)."""
     return np.exp(-spec.delay * s) if spec.delay > 0.0 else None
-
-
-def batch_factors(spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray, omega: np.ndarray,
-                  load: Load | None = None) -> Factors:
-    """:class:`Factors` of many designs at once, the frequency on a new last axis.
-
-    ``Kp``, ``Kd`` and ``wc`` broadcast against each other (1-D of equal length, or e.g.
-    ``(N1, 1)``, ``(N1, 1)`` and ``(1, N2)`` for a grid: each factor is then evaluated only on
-    the tunables it depends on, ``Q`` once per ``w_c``).
-    """
-    params = [np.asarray(v, dtype=float) for v in (Kp, Kd, wc)]
-    nd = max(v.ndim for v in params)
-    s = 1j * np.asarray(omega, dtype=float).reshape((1,) * nd + (-1,))
-    col = [v.reshape(v.shape + (1,) * (nd - v.ndim + 1)) for v in params]
-
-    def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
-        return polyval(num, s) / polyval(den, s) + 0.0 * s
-
-    corr = None if load is None or spec.correction is None else spec.correction.at(s.imag, load.I_l)
-    return build_factors(spec, ratio, col[0], col[1], col[2], _load_pair(load), _delay(spec, s), corr)
-
-
-def batch_response(
-    spec: LoopSpec,
-    name: str,
-    Kp: np.ndarray,
-    Kd: np.ndarray,
-    wc: np.ndarray,
-    omega: np.ndarray,
-    load: Load | None = None,
-    factors: Factors | None = None,
-) -> np.ndarray:
-    """One map for many designs at once, shape ``(n_designs, n_omega)``.
-
-    ``Kp``, ``Kd`` and ``wc`` broadcast against each other (as in :func:`batch_factors`); the
-    designs are their broadcast, flattened in C order. The same written-once formula is
-    evaluated with numpy broadcasting (used by the gridded initial guess). ``factors``:
-    :func:`batch_factors` of these designs, if the caller has them already.
-    """
-    fn = _check_map(name)
-    f = batch_factors(spec, Kp, Kd, wc, omega, load) if factors is None else factors
-    shape = np.broadcast_shapes(*(np.shape(v) for v in (Kp, Kd, wc)))
-    n_omega = np.asarray(omega).size
-    h = np.broadcast_to(np.asarray(fn(f), dtype=complex), (*shape, n_omega))
-    return h.reshape(-1, n_omega)
 
 
 def frequency_responses(
@@ -419,7 +379,7 @@ def casadi_map(spec: LoopSpec, name: str, nominal: bool = False) -> ca.Function:
     Built with SX; call it with numbers or symbols, or ``.map(N)`` it over a grid.
     With ``nominal=True`` the load inputs are accepted but unused.
     """
-    fn = _check_map(name)
+    fn = map_formula(name)
     w, Kp, Kd, wc, I_l, d_l = (ca.SX.sym(n) for n in ("omega", "Kp", "Kd", "wc", "I_l", "d_l"))
     s = Cx(0.0 * w, w)
 
@@ -457,8 +417,8 @@ def dc_value(spec: LoopSpec, name: str, design: Design, load: Load | None = None
     For a free load the plant, ``1 - Q`` and ``D`` all vanish at the origin;
     the limit is taken on leading terms, never as 0/0.
     """
-    fn = _check_map(name)
-    f = build_factors(spec, Leading.ratio, design.Kp, design.Kd, design.wc, _load_pair(load))
+    fn = map_formula(name)
+    f = build_factors(spec, Leading.ratio, design.Kp, design.Kd, design.wc, load_pair(load))
     return float(Leading.lift(fn(f)).limit())
 
 
@@ -468,7 +428,7 @@ def casadi_dc_value(spec: LoopSpec, name: str, nominal: bool = False, d_l: float
     ``d_l`` is structural (a free load and a viscous one have different leading
     orders), so it is fixed when the function is built.
     """
-    fn = _check_map(name)
+    fn = map_formula(name)
     Kp, Kd, wc, I_l = (ca.SX.sym(n) for n in ("Kp", "Kd", "wc", "I_l"))
     f = build_factors(spec, Leading.ratio, Kp, Kd, wc, None if nominal else (I_l, d_l))
     lead = Leading.lift(fn(f))

@@ -9,8 +9,9 @@ systune's robust loop, on seaopt's exact metrics (:func:`robust_tune`):
 3. Search the box for the worst point of every hard goal at the tuned design
    (:func:`seaopt.robust.worst_case.worst_case`, exact metrics on every load).
 4. No point violates a hard goal: done. Otherwise add the worst point of each violated goal as a
-   variant and go to 2, starting IPOPT from the last design as well as from the grid's best (the
-   variants are constants of the NLP's maps, so each round builds a new one).
+   variant and go to 2, starting IPOPT from the last design (the grid is searched only if that
+   solve ends unverified; the variants are constants of the NLP's maps, so each round builds a
+   new one).
 
 It ends ``robust`` (the search found no violating point and the last tune was ``optimal``),
 ``not_robust`` (rounds used up with a violating point left), or with the tune's own status when a
@@ -145,7 +146,7 @@ def robust_tune(problem: TuningProblem, *, tuner: Tuner | None = None,
         t0 = time.perf_counter()
         plants = 1 + len(work.uncertainty.variants)
         say(f"robust round {k}: tune on {plants} plants x {len(work.loads)} loads ...")
-        result = tuner.tune(work, warm=warm)  # from the last round's design and the grid's best
+        result = tuner.tune(work, warm=warm)  # from the last round's design (the grid if that fails)
         if result.status != "optimal":
             rounds.append(RobustRound(plants, result, None, (), time.perf_counter() - t0))
             status = result.status

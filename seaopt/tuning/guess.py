@@ -3,7 +3,7 @@
 The objective and every requirement are evaluated on an ``N1 x N2`` grid of
 ``(K_p, w_c)`` (bounds included; ``w_c = 0`` is replaced by ``1e-3`` times its
 upper bound, since ``Q = 0`` is no DOB at all). All designs of the grid are
-evaluated in one numpy call per map and load (:func:`seaopt.loop.responses.batch_response`);
+evaluated in one numpy call per map and load (:func:`seaopt.loop.batch_responses.batch_response`);
 crossings are interpolated between samples of a log grid, which is accurate
 enough to *rank* designs, and stability comes from the exact poles. Infeasible
 points are discarded and the best feasible one is the start; if none is
