@@ -92,3 +92,13 @@ def test_controller_system_orders_its_inputs_as_the_taps():
     assert k.output_labels == ["u_c", "dhat"]
     gains = k.D[0, :3]
     assert_allclose(gains, [spec.lam + 3.0, -3.0, -0.019], rtol=1e-15)
+
+
+@pytest.mark.parametrize("wc", [1e5, 1e6])
+def test_a_large_dob_feedthrough_still_closes(wc):
+    # Q P_n^-1 is biproper: its feedthrough grows like w_c^2 (1e8 at 1e6 rad/s), which python-control's
+    # LFT calls ill-posed unless the taps are scaled (seaopt.loop.diagram._scaled_taps)
+    spec, d, load = LoopSpec(DAMPED, DAMPED, BUTTERWORTH2), Design(Kp=3.0, Kd=0.019, wc=wc), Load(I_l=0.04)
+    for name in ("H_ry", "H_dy", "L"):
+        got = systems.map_response(spec, name, d, OMEGA, load)
+        assert_allclose(got, frequency_response(spec, name, d, OMEGA, load), rtol=1e-7)

@@ -9,6 +9,7 @@ the worst point found and in every Monte-Carlo sample, or say why not.
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 
 import numpy as np
@@ -170,7 +171,9 @@ def test_a_warm_start_skips_the_grid(paper, monkeypatch):
     assert warm.status == "optimal" and not warm.guess_searched and cold.guess_searched
     assert warm.initial_guess.Kp == cold.design.Kp
     assert_allclose(warm.objective, cold.objective, rtol=1e-9)
-    assert warm.to_dict()["initial_guess"]["grid_searched"] is False
+    guess = warm.to_dict()["initial_guess"]
+    assert guess["grid_searched"] is False and guess["objective"] is None  # JSON has no nan
+    json.dumps(warm.to_dict(), allow_nan=False)
 
 
 def test_a_warm_start_that_fails_falls_back_to_the_grid(paper):

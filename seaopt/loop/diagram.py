@@ -20,6 +20,7 @@ refuses it), exactly. Every result is balanced by an exact power-of-two state sc
 
 from __future__ import annotations
 
+import math
 from collections import OrderedDict
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
@@ -196,9 +197,38 @@ class OpenDiagram:
 
     def closed(self, spec: LoopSpec, design: Design) -> ct.StateSpace:
         """The loop closed by the controller of ``design``: exogenous inputs to outputs, balanced."""
-        closed = self.system.lft(controller_system(spec, design), len(_FEEDS), len(_TAPS))
+        k = controller_system(spec, design)
+        g, k = _scaled_taps(self.system, k)
+        closed = g.lft(k, len(_FEEDS), len(_TAPS))
         A, B, C, D = balance(closed.A, closed.B, closed.C, closed.D)
         return ct.ss(A, B, self.sign * C, self.sign * D, inputs=list(self.inputs), outputs=list(self.outputs))
+
+
+def _scaled_taps(g: ct.StateSpace, k: ct.StateSpace) -> tuple[ct.StateSpace, ct.StateSpace]:
+    """``g`` and ``k`` with each tap signal scaled by a power of two: the same loop, a balanced LFT.
+
+    The DOB's feedthrough from ``y_m`` grows like ``w_c^2`` (``Q P_n^-1`` is biproper): at
+    ``w_c = 1e6`` rad/s it is ~1e8, and python-control's well-posedness test (the rank of
+    ``[[I, -D22], [-Dk, I]]``, relative to its largest singular value) then calls a well-posed
+    loop singular. Scaling tap ``j`` by ``t_j`` in ``g`` and by ``1 / t_j`` in ``k`` leaves every
+    loop product ``D22[j, :] Dk[:, j]`` and the closed loop unchanged; ``t_j`` balances the two
+    sides (exact in binary floating point).
+    """
+    n_taps = len(_TAPS)
+    d22 = np.asarray(g.D, dtype=float)[-n_taps:, -len(_FEEDS):]
+    dk = np.asarray(k.D, dtype=float)
+    t = np.ones(n_taps)
+    for j in range(n_taps):
+        a, b = float(np.max(np.abs(dk[:, j]))), float(np.max(np.abs(d22[j, :])))
+        if a > 0.0:
+            t[j] = 2.0 ** round(0.5 * math.log2(a / b) if b > 0.0 else max(math.log2(a), 0.0))
+    C, D = np.array(g.C, dtype=float), np.array(g.D, dtype=float)
+    C[-n_taps:] *= t[:, None]
+    D[-n_taps:] *= t[:, None]
+    g2 = ct.ss(g.A, g.B, C, D, inputs=g.input_labels, outputs=g.output_labels)
+    k2 = ct.ss(k.A, np.asarray(k.B) / t[None, :], k.C, np.asarray(k.D) / t[None, :],
+               inputs=k.input_labels, outputs=k.output_labels)
+    return g2, k2
 
 
 def open_closed_loop(spec: LoopSpec, load: Load | None) -> OpenDiagram:

@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ..evaluate import Evaluation, check_dict, requirement_dict, scenario_dict
+from ..evaluate import Evaluation, check_dict, json_ready, requirement_dict, scenario_dict
 from ..loop.controller import Design
 from .guess import GridGuess, GridPoint
 from .nlp import RawSolve
@@ -152,8 +152,9 @@ class TuneResult:
             "objective_is": ("the worst normalised soft goal" if any(r.soft for r in ev.requirements)
                              else "report eq. 14 [s/rad]"),
             "solver": dataclasses.asdict(self.solver),
-            "initial_guess": {**dataclasses.asdict(self.initial_guess), "any_feasible": self.guess_feasible,
-                              "grid_searched": self.guess_searched},
+            # a warm start has no sampled objective or violation (nan): null in JSON
+            "initial_guess": {**json_ready(dataclasses.asdict(self.initial_guess)),
+                              "any_feasible": self.guess_feasible, "grid_searched": self.guess_searched},
             "check": {
                 **(check_dict(ev.check) if ev.check else {"agrees": None}),
                 "sampled_vs_exact": {k: {"sampled": a, "exact": b} for k, (a, b) in self.sampled.items()},
