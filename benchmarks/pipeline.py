@@ -42,7 +42,8 @@ from _common import jsonable, machine, md_table  # benchmarks/_common.py, beside
 from scipy import optimize
 
 from seaopt import evaluate
-from seaopt.goals.control import ControlScenario, first_dense_crossing
+from seaopt.check import transparency_crossover
+from seaopt.goals.control import ControlScenario
 from seaopt.loop import systems
 from seaopt.problem import TuningProblem, load_problem
 from seaopt.tuning import solve as solve_module
@@ -151,11 +152,6 @@ def ipopt_per_iteration(n_x: int, n_g: int, repeats: int = 15) -> float:
     return 1e3 * statistics.median(times) / max(int(solver.stats()["iter_count"]), 1)
 
 
-def _qly_crossing(spec: Any, design: Any, load: Any, kept: Any) -> float:
-    qly = systems.map_response_function(spec, "H_qly", design, load, kept)
-    return first_dense_crossing(lambda w: np.abs(qly(w)), 1.0)
-
-
 def cross_check_parts(problem: TuningProblem, tuner: Tuner, design: Any, repeats: int) -> dict[str, float]:
     """Median [ms] of each python-control piece the cross-check of ``design`` uses, at the first load."""
     spec, load, kept = problem.spec(), problem.loads[0], tuner.diagrams()
@@ -165,7 +161,7 @@ def cross_check_parts(problem: TuningProblem, tuner: Tuner, design: Any, repeats
             "u", "r", nominal=True),
         "margins (stability_margins)": lambda: ControlScenario(spec, design, load, {}, kept).margins(),
         "bandwidth": lambda: ControlScenario(spec, design, load, {}, kept).bandwidth(),
-        "transparency crossing (scan)": lambda: _qly_crossing(spec, design, load, kept),
+        "transparency crossing (scan)": lambda: transparency_crossover(spec, design, load, kept),
     }
     out = {}
     for name, fn in parts.items():

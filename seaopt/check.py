@@ -47,7 +47,8 @@ from .loop.sampled import expected_origin_poles, split_origin
 if TYPE_CHECKING:  # python-control loads where it is used
     from .loop.diagram import Diagrams
 
-__all__ = ["Comparison", "CrossCheck", "cross_check", "merged", "data_rtol", "TOLERANCES"]
+__all__ = ["Comparison", "CrossCheck", "cross_check", "merged", "data_rtol", "transparency_crossover",
+           "TOLERANCES"]
 
 #: core quantity -> (rtol, atol) of agreement between the two routes
 TOLERANCES: dict[str, tuple[float, float]] = {
@@ -138,6 +139,14 @@ def _core(spec: LoopSpec, c: ControlScenario, m: ScenarioMetrics, w0: float) -> 
     return out
 
 
+def transparency_crossover(spec: LoopSpec, design: Design, load: Load, diagrams: Diagrams) -> float:
+    """First crossing of ``|H_qly| = 1`` [rad/s] on the block diagram's transparency loop."""
+    from .loop.systems import map_response_function
+
+    qly = map_response_function(spec, "H_qly", design, load, diagrams)
+    return first_dense_crossing(lambda w: np.abs(qly(w)), 1.0)
+
+
 def cross_check(
     spec: LoopSpec, design: Design, loads: tuple[Load, ...], metrics: tuple[ScenarioMetrics, ...],
     goals: tuple[Goal, ...] = (), diagrams: Diagrams | None = None,
@@ -163,13 +172,11 @@ def cross_check(
     True
     """
     from .loop.diagram import Diagrams
-    from .loop.systems import map_response_function
 
     kept = Diagrams() if diagrams is None else diagrams
     comps: list[Comparison] = []
     shared: dict[str, object] = {}  # load-independent python-control values, computed once per design
-    qly = map_response_function(spec, "H_qly", design, loads[0], kept)  # any load: H_qly ignores it
-    w0 = first_dense_crossing(lambda w: np.abs(qly(w)), 1.0)
+    w0 = transparency_crossover(spec, design, loads[0], kept)  # any load: H_qly ignores it
     for load, m in zip(loads, metrics, strict=True):
         c = ControlScenario(spec, design, load, shared, kept)
         comps += _core(spec, c, m, w0)

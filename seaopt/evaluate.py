@@ -30,6 +30,7 @@ __all__ = [
     "PlantMetrics",
     "Evaluation",
     "plant_scenarios",
+    "design_point",
     "plant_violations",
     "cross_check_plants",
     "evaluate",
@@ -139,6 +140,16 @@ def plant_scenarios(problem: TuningProblem, spec: LoopSpec, design: Design,
     weight = problem.objective.weight
     return tuple(Scenario(spec, design, ld, scenario_metrics(spec, design, ld, weight, grid))
                  for ld in problem.loads)
+
+
+def design_point(problem: TuningProblem, design: Design, metrics: tuple[ScenarioMetrics, ...],
+                 grid: MetricGrid | None = None) -> ScenarioMetrics:
+    """The metrics at ``objective.design_load``: its entry of ``metrics`` (one per load), else computed."""
+    load = problem.objective.design_load
+    point = next((m for m, ld in zip(metrics, problem.loads, strict=True) if ld == load), None)
+    if point is None:
+        point = scenario_metrics(problem.spec(), design, load, problem.objective.weight, grid)
+    return point
 
 
 def plant_violations(problem: TuningProblem, ev: Evaluation, plant: int) -> tuple[str, ...]:
@@ -417,10 +428,7 @@ def evaluate(
         raise TypeError(f"`design` must be a Design, got {type(design).__name__}")
     nominal = plant_scenarios(problem, problem.spec(), design, grid)
     metrics = tuple(s.metrics for s in nominal)
-    design_load = problem.objective.design_load
-    point = next((m for m, ld in zip(metrics, problem.loads, strict=True) if ld == design_load), None)
-    if point is None:
-        point = scenario_metrics(problem.spec(), design, design_load, problem.objective.weight, grid)
+    point = design_point(problem, design, metrics, grid)
     others = [plant_scenarios(problem, spec, design, grid) for spec in problem.variant_specs()]
     variants = tuple(PlantMetrics(v.label, tuple(s.metrics for s in sc))
                      for v, sc in zip(problem.uncertainty.variants, others, strict=True))

@@ -240,9 +240,10 @@ class ControlScenario:
         from ..loop.systems import closed_loop
 
         if nominal:
-            nominal_loop = lambda: closed_loop(self.spec, self.design, None, self.diagrams)  # noqa: E731
-            return self.cached(f"hinf:nominal:{out}/{inp}", lambda: hinf_norm(nominal_loop(), out, inp),
-                               shared=True)
+            return self.cached(
+                f"hinf:nominal:{out}/{inp}",
+                lambda: hinf_norm(closed_loop(self.spec, self.design, None, self.diagrams), out, inp),
+                shared=True)
         if self.spec.measured is not None:
             name = {("y", "r"): "H_ry", ("y", "d"): "H_dy", ("u", "r"): "H_ru"}[(out, inp)]
             return self.cached(f"hinf:{out}/{inp}", lambda: map_peak(self.spec, self.design, self.load, name,

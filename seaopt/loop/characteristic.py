@@ -17,7 +17,8 @@ from .poly import polyadd, polymul
 from .responses import LoopSpec
 from .sampled import expected_origin_poles
 
-__all__ = ["characteristic_polynomial", "characteristic_coefficients", "batch_stable"]
+__all__ = ["characteristic_polynomial", "characteristic_coefficients", "coefficient_rows", "companion_roots",
+           "batch_stable"]
 
 
 def characteristic_polynomial(spec: LoopSpec, design: Design, load: Load | None) -> np.ndarray:
@@ -65,6 +66,35 @@ def characteristic_coefficients(
     return polyadd(polymul(Sq, Dp, Nn), polymul(Np, polyadd(polymul(Nq, Dn), polymul(c, Dq, Nn))))
 
 
+def coefficient_rows(spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
+                     load: Load | None) -> np.ndarray:
+    """``chi`` of many designs, one row each (highest power first), structural leading zeros stripped.
+
+    One broadcast call of :func:`characteristic_coefficients`; a leading coefficient that is 0
+    for every design (a plant coefficient that is 0) is dropped.
+    """
+    n = np.asarray(Kp).size
+    pair = None if load is None else (load.I_l, load.d_l)
+    cols = characteristic_coefficients(spec, np.asarray(Kp, float), np.asarray(Kd, float),
+                                       np.asarray(wc, float), pair)
+    c = np.stack([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in cols], axis=1)
+    while c.shape[1] > 1 and not np.any(c[:, 0]):
+        c = c[:, 1:]
+    return c
+
+
+def companion_roots(c: np.ndarray) -> np.ndarray:
+    """Roots of every row of ``c`` (nonzero leading coefficients), shape ``(rows, degree)``.
+
+    The eigenvalues of the stacked companion matrices: one LAPACK call for all rows.
+    """
+    deg = c.shape[1] - 1
+    comp = np.zeros((c.shape[0], deg, deg))
+    comp[:, 0, :] = -c[:, 1:] / c[:, :1]
+    comp[:, np.arange(1, deg), np.arange(deg - 1)] = 1.0
+    return np.linalg.eigvals(comp).astype(complex)
+
+
 def batch_stable(spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
                  load: Load | None) -> np.ndarray:
     """The delay-free stability verdict of many designs at once, one boolean per design.
@@ -75,13 +105,8 @@ def batch_stable(spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
     the origin. Exact zeros are counted on the coefficients, not found by an eigenvalue routine; the
     other roots are the eigenvalues of the stacked companion matrices (one LAPACK call).
     """
-    n = np.asarray(Kp).size
-    pair = None if load is None else (load.I_l, load.d_l)
-    cols = characteristic_coefficients(spec, np.asarray(Kp, float), np.asarray(Kd, float),
-                                       np.asarray(wc, float), pair)
-    c = np.stack([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in cols], axis=1)
-    while c.shape[1] > 1 and not np.any(c[:, 0]):
-        c = c[:, 1:]  # structural leading zeros (a plant coefficient that is 0)
+    c = coefficient_rows(spec, Kp, Kd, wc, load)
+    n = c.shape[0]
     expected = expected_origin_poles(load, spec.filt.active)
     zero = c == 0.0
     trailing = np.argmin(zero[:, ::-1], axis=1)  # exact zeros at the end: roots at the origin
@@ -93,11 +118,7 @@ def batch_stable(spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
     abscissa = np.full(n, np.inf)
     lead = explained & (c[:, 0] != 0.0)
     if np.any(lead):
-        deg = c.shape[1] - 1
-        comp = np.zeros((int(lead.sum()), deg, deg))
-        comp[:, 0, :] = -c[lead, 1:] / c[lead, :1]
-        comp[:, np.arange(1, deg), np.arange(deg - 1)] = 1.0
-        abscissa[lead] = np.max(np.linalg.eigvals(comp).real, axis=1)
+        abscissa[lead] = np.max(companion_roots(c[lead]).real, axis=1)
     for i in np.flatnonzero(explained & ~lead):  # a leading coefficient that vanishes here only
         roots = np.roots(c[i])
         abscissa[i] = float(np.max(roots.real)) if roots.size else -np.inf

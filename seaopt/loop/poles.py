@@ -47,7 +47,12 @@ from typing import Any
 
 import numpy as np
 
-from .characteristic import characteristic_coefficients, characteristic_polynomial
+from .characteristic import (
+    characteristic_coefficients,
+    characteristic_polynomial,
+    coefficient_rows,
+    companion_roots,
+)
 from .controller import Design
 from .model import Load
 from .poly import Coeffs, polyadd, polymul
@@ -123,27 +128,17 @@ def batch_poles(spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
                 load: Load | None) -> np.ndarray:
     """Poles of many designs at once, shape ``(designs, degree)``, as :func:`minimal_poles`.
 
-    The coefficients come from one broadcast call of
-    :func:`~seaopt.loop.characteristic.characteristic_coefficients`; the roots are the eigenvalues
-    of the stacked companion matrices.
+    The coefficients come from :func:`~seaopt.loop.characteristic.coefficient_rows`; the roots
+    from :func:`~seaopt.loop.characteristic.companion_roots`.
     """
-    n = np.asarray(Kp).size
-    pair = None if load is None else (load.I_l, load.d_l)
-    cols = characteristic_coefficients(spec, np.asarray(Kp, float), np.asarray(Kd, float),
-                                       np.asarray(wc, float), pair)
-    c = np.stack([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in cols], axis=1)
-    while c.shape[1] > 1 and not np.any(c[:, 0]):
-        c = c[:, 1:]  # structural leading zeros (a plant coefficient that is 0)
+    c = coefficient_rows(spec, Kp, Kd, wc, load)
+    n = c.shape[0]
     if expected_origin_poles(load, spec.filt.active) and not np.any(c[:, -1]):
         c = c[:, :-1]  # the structural origin pole
     if c.shape[1] == 1:
         return np.zeros((n, 0), dtype=complex)
     if np.all(c[:, 0] != 0.0):
-        deg = c.shape[1] - 1
-        comp = np.zeros((n, deg, deg))
-        comp[:, 0, :] = -c[:, 1:] / c[:, :1]
-        comp[:, np.arange(1, deg), np.arange(deg - 1)] = 1.0
-        return np.linalg.eigvals(comp).astype(complex)
+        return companion_roots(c)
     rows = [np.roots(r) for r in c]  # a leading coefficient that vanishes for some designs only
     width = max(r.size for r in rows)
     return np.array([np.concatenate([r, np.full(width - r.size, np.nan)]) for r in rows], dtype=complex)

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..evaluate import Evaluation, cross_check_plants, evaluate
+from ..evaluate import Evaluation, cross_check_plants, design_point, evaluate
 from ..goals.context import Scenario, StartContext
 from ..goals.requirements import Requirements
 from ..goals.sampling import Samples
@@ -138,7 +138,7 @@ class Tuner:
         self.builds = 0
         self._nlps: dict[Any, TuningNLP] = {}
         self._fits: dict[Any, DampingFit] = {}
-        self._diagrams: Any = None  # the cross-check's open block diagrams, wired on first use
+        self._diagrams: Diagrams | None = None  # the cross-check's open block diagrams, wired on first use
 
     def fit(self, problem: TuningProblem) -> DampingFit:
         """The damping-rule fit for ``problem``'s plant over ``[0, max(20, Kp_max)]`` (cached)."""
@@ -184,9 +184,7 @@ class Tuner:
         scenarios = tuple(scenario_metrics(spec, d, load, w) for load in problem.loads)
         variants = tuple(tuple(scenario_metrics(vs, d, load, w) for load in problem.loads)
                          for vs in problem.variant_specs())
-        design_load = problem.objective.design_load  # one of the loads (seaopt.problem.tables)
-        point = next((m for m, ld in zip(scenarios, problem.loads, strict=True) if ld == design_load), None)
-        point = scenario_metrics(spec, d, design_load, w) if point is None else point
+        point = design_point(problem, d, scenarios)
         soft = soft_start(problem, d, scenarios, variants)
         return nlp.start(StartContext(d, scenarios, point, soft,
                                       tuple(StartContext(d, v, point, soft) for v in variants)))
@@ -244,18 +242,17 @@ class Tuner:
         k = starts + restarts
         if warm is None:
             guess = grid_guess(problem, self.kd_of(problem), guess_shape, k=k)
-            first, rest = list(guess.starts[:starts]), list(guess.starts[starts:])
+            first, points = list(guess.starts[:starts]), list(guess.starts[starts:])
         else:  # the grid is searched only if the warm start does not lead to a verified design
             guess = warm_guess(warm.Kp, warm.Kd, warm.wc)
-            first, rest = list(guess.starts), []
+            first, points = list(guess.starts), []
         raw, ev = self._attempt(problem, first, max_refinements, run)
         tried, from_solve = len(first), True
         if not _verified(raw, ev) and raw.certificate is None:
             if not guess.searched:
                 guess = grid_guess(problem, self.kd_of(problem), guess_shape, k=k)
-                rest = list(guess.starts)
+                points = list(guess.starts)
             # never report failure while an exactly feasible design is known: the start points too
-            points = rest
             at = {p: evaluate(problem, Design(Kp=p.Kp, Kd=p.Kd, wc=p.wc), check=False) for p in guess.starts}
             run.evaluations += list(at.values())
             # restart from exactly feasible grid points first; without one, fewer restarts are worth it
