@@ -13,7 +13,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import SeaoptError, ValidationError
-from ..evaluate import evaluate, json_ready
+from ..evaluate import evaluate
+from ..json_form import json_ready
 from ..problem import load_problem
 from ..references import PREVIOUS_DESIGN
 from ..tuning.solve import Tuner

@@ -36,7 +36,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import ValidationError
-from ..evaluate import evaluate, json_number, scenario_dict
+from ..evaluate import evaluate
+from ..json_form import json_number, scenario_dict
 from ..loop.controller import NO_DOB
 from ..loop.damping import kd_for_damping
 from ..loop.metrics import ScenarioMetrics, scenario_metrics

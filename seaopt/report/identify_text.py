@@ -6,8 +6,8 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from ..evaluate import json_ready
 from ..identify.fit import Identification
+from ..json_form import json_ready
 from .text import format_table
 
 __all__ = ["identification_text", "identification_dict"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from ..evaluate import json_ready
+from ..json_form import json_ready
 from ..references import CENTAURO_I_G, PREVIOUS_DESIGN
 from .data import Figures, Progress, ReportData, Section
 from .markdown import fmt, md_table

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import SeaoptError
-from ..evaluate import json_ready
+from ..json_form import json_ready
 from ..loop.controller import Design
 from ..problem import TuningProblem
 from .data import Figures, Progress, ReportData, Section

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..evaluate import json_ready
+from ..json_form import json_ready
 from ..robust.robust_tune import RobustResult
 from ..robust.worst_case import MonteCarlo, WorstCase
 from .text import format_table

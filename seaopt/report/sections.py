@@ -16,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from ..evaluate import json_ready
+from ..json_form import json_ready
 from ..problem import TuningProblem
 from ..timedomain.delay_study import delay_study
 from ..timedomain.experiments import (

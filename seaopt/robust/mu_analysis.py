@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..evaluate import json_number
+from ..json_form import json_number
 from ..loop.controller import NO_DOB, Design
 from ..loop.metrics import stability
 from ..loop.model import Load

@@ -22,7 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from ..evaluate import Evaluation, evaluate, json_number
+from ..evaluate import Evaluation, evaluate
+from ..json_form import json_number
 from ..loop.controller import NO_DOB, Design
 from ..loop.model import Actuator
 from ..problem import TuningProblem

@@ -39,9 +39,9 @@ from typing import Any
 
 import numpy as np
 
-from ..evaluate import json_number
 from ..goals.context import Scenario
 from ..goals.requirements import Requirements
+from ..json_form import json_number
 from ..loop.controller import Design
 from ..loop.metrics import scenario_metrics
 from ..loop.sampled import first_crossings

@@ -11,7 +11,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ..evaluate import Evaluation, check_dict, json_ready, requirement_dict, scenario_dict
+from ..evaluate import Evaluation, requirement_dict
+from ..json_form import check_dict, json_ready, scenario_dict
 from ..loop.controller import Design
 from .guess import GridGuess, GridPoint
 from .nlp import RawSolve
