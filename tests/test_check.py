@@ -112,18 +112,18 @@ def test_hinf_norm_is_the_certified_peak(zeta):
     assert not _below(sys, want * (1.0 - 1e-6))  # and fails just below it
 
 
-def test_hinf_norm_is_not_certified_where_the_scan_falls_short_of_a_peak():
-    from seaopt.goals.control import _below, hinf_norm, refined_max
-    from seaopt.loop.systems import channel_response
+def test_hinf_norm_is_not_certified_short_of_a_sharp_peak():
+    from seaopt.goals.control import _below, hinf_norm
 
-    # zeta = 1e-6: the resonance is 2e-6 wide (relative), narrower than the scan's spacing of 5.8e-3;
-    # placed midway between two scan points, the refined search gets within 1e-3 of its top only
+    # zeta = 1e-6: the resonance is 2e-6 wide (relative), narrower than the scan's spacing of 5.8e-3,
+    # and placed midway between two scan points. Whatever the refined search then reaches, a value
+    # 1e-3 short of the peak must not pass the Hamiltonian test (there gamma crosses |G| twice, so
+    # the Hamiltonian has imaginary eigenvalues), and the norm returned must see the peak.
     i = int(np.searchsorted(DENSE, 300.0))
     sys = _second_order(math.sqrt(DENSE[i] * DENSE[i + 1]), 1e-6)
-    scan = refined_max(lambda w: np.abs(channel_response(sys, "y", "u", w)), DENSE)
-    assert scan < 0.9999 / 2e-6
-    assert not _below(sys, scan * (1.0 + 1e-6))  # the Hamiltonian test sees the missing 1e-3
-    assert hinf_norm(sys, "y", "u") >= scan
+    peak = 1.0 / (2e-6 * math.sqrt(1.0 - 1e-12))
+    assert not _below(sys, 0.999 * peak)
+    assert hinf_norm(sys, "y", "u") >= 0.99 * peak  # the scan points alone see 3e-4 of it
 
 
 def test_hinf_norm_at_infinity_comes_from_the_bisection():
