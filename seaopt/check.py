@@ -144,7 +144,8 @@ def transparency_crossover(spec: LoopSpec, design: Design, load: Load, diagrams:
     from .loop.systems import map_response_function
 
     qly = map_response_function(spec, "H_qly", design, load, diagrams)
-    return first_dense_crossing(lambda w: np.abs(qly(w)), 1.0)
+    fast = map_response_function(spec, "H_qly", design, load, diagrams, modal=True)
+    return first_dense_crossing(lambda w: np.abs(qly(w)), 1.0, locate=lambda w: np.abs(fast(w)))
 
 
 def cross_check(

@@ -94,6 +94,39 @@ def test_dense_crossing_is_root_found(zeta):
     assert_allclose(first_dense_crossing(mag, 2**-0.5), math.sqrt(a + math.sqrt(a * a + 1)), rtol=1e-12)
 
 
+@pytest.mark.parametrize("locate_corner", [3.0, 30.0, None], ids=["right", "wrong", "no-crossing"])
+def test_a_located_crossing_is_kept_only_where_mag_confirms_it(locate_corner):
+    """``locate`` only places the bracket: a wrong one (or none) falls back to scanning ``mag`` itself."""
+    calls = []
+
+    def mag(w):
+        calls.append(np.size(w))
+        return 1.0 / np.sqrt(1.0 + (w / 3.0) ** 2)
+
+    def locate(w):
+        if locate_corner is None:
+            return np.full(np.shape(w), 2.0)
+        return 1.0 / np.sqrt(1.0 + (w / locate_corner) ** 2)
+
+    found = first_dense_crossing(mag, 2**-0.5, locate=locate)
+    assert_allclose(found, 3.0, rtol=1e-12)
+    # a right bracket costs mag a few points; a wrong one costs the chunked scan of mag as well
+    assert (max(calls) == 1) == (locate_corner == 3.0)
+
+
+def test_a_located_maximum_is_valued_by_f_not_by_locate():
+    from seaopt.goals.control import refined_max
+
+    def f(w):
+        return 1.0 / np.abs((1j * w) ** 2 + 0.2j * w + 1.0)  # peak ~5.025 near 1 rad/s
+
+    assert_allclose(refined_max(f, DENSE, locate=lambda w: 2.0 * f(w)), refined_max(f, DENSE), rtol=1e-12)
+    # a locate pointing at 100 rad/s gives f's largest value between that point's neighbours (its
+    # lower one, 1.2 % lower in frequency): a lower bound of the peak, which no certificate passes
+    away = refined_max(f, DENSE, locate=lambda w: -np.abs(np.log(w / 100.0)))
+    assert_allclose(away, f(np.array([100.0 / 1.0058]))[0], rtol=1e-3)
+
+
 def _second_order(wn: float, zeta: float, d: float = 0.0):
     import control as ct
 

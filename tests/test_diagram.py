@@ -102,3 +102,19 @@ def test_a_large_dob_feedthrough_still_closes(wc):
     for name in ("H_ry", "H_dy", "L"):
         got = systems.map_response(spec, name, d, OMEGA, load)
         assert_allclose(got, frequency_response(spec, name, d, OMEGA, load), rtol=1e-7)
+
+
+def test_one_design_closes_each_diagram_once():
+    """The store keeps the last design's closed loops: a second ask is the same system, a new design
+    is closed anew and equals a diagram closed for it alone."""
+    spec, load, store = LoopSpec(LUMPED, LUMPED, BUTTERWORTH2), Load(I_l=0.04), Diagrams()
+    first = systems.closed_loop(spec, DESIGNS[0], load, store)
+    assert systems.closed_loop(spec, DESIGNS[0], load, store) is first
+    assert systems.closed_loop(spec, DESIGNS[0], None, store) is not first  # another diagram
+    second = systems.closed_loop(spec, DESIGNS[1], load, store)
+    assert second is not first
+    fresh = Diagrams().open("closed_loop", spec, load).closed(spec, DESIGNS[1])
+    for sys in (second, fresh):
+        h = systems.channel_response(sys, "y", "r", OMEGA)
+        assert_allclose(h, frequency_response(spec, "H_ry", DESIGNS[1], OMEGA, load), rtol=RTOL)
+    assert systems.closed_loop(spec, DESIGNS[0], load, store) is not first  # only the last design is kept

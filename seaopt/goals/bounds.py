@@ -216,7 +216,8 @@ class FrequencyBounds(Goal):
         worst = -math.inf
         for b in self.bounds_list:
             h = map_function(c.spec, b.map_name, c.design, c.load, c.diagrams)
-            worst = max(worst, refined_max(_excess(h, b), b.points(DENSE)))
+            fast = map_function(c.spec, b.map_name, c.design, c.load, c.diagrams, modal=True)
+            worst = max(worst, refined_max(_excess(h, b), b.points(DENSE), locate=_excess(fast, b)))
             if b.weighted:
                 re = h(np.array([EPS_DC, 2.0 * EPS_DC])).real
                 dc = float((4.0 * re[0] - re[1]) / 3.0)

@@ -11,7 +11,12 @@ forms of :mod:`seaopt.loop.responses`:
   slycot's linfnorm is not trusted);
 - DC values: Richardson extrapolation of ``Re H(j eps)`` (``dcgain`` needs a nonsingular
   ``A``, which the free load's origin mode denies);
-- first crossings: as gain crossovers of ``sys / level`` or on the scan, root-found.
+- first crossings: the first sign change on the scan, root-found on the response.
+
+Scans locate on :func:`seaopt.loop.statespace.modal_response` (the eigenvectors of ``A``, ten times
+faster than a solve per point) and refine and report on the solves of
+:func:`seaopt.loop.statespace.state_space_response`; a crossing the modal scan places is kept only
+when the solves confirm its sign change.
 
 The block diagrams are wired once per plant and load and closed per design
 (:mod:`seaopt.loop.diagram`); a :class:`ControlScenario` takes the store that keeps them.
@@ -63,16 +68,24 @@ def _in_range(w: np.ndarray) -> np.ndarray:
     return (w >= RANGE[0]) & (w <= RANGE[1])
 
 
-def first_dense_crossing(mag: Callable[[np.ndarray], np.ndarray], level: float) -> float:
+def first_dense_crossing(mag: Callable[[np.ndarray], np.ndarray], level: float,
+                         locate: Callable[[np.ndarray], np.ndarray] | None = None) -> float:
     """First crossing of ``mag = level`` on :data:`DENSE`, root-found between its grid points.
 
-    :data:`DENSE` is evaluated in chunks from its low end and the scan stops at the first
-    sign change, which Brent's method then refines on ``mag`` itself: log-log interpolation
-    alone is off by up to ~1e-6 (relative) where ``|H|`` bends near the crossing, as much
-    as the cross-check's tolerance.
+    The first sign change on the grid is refined by Brent's method on ``mag`` itself: log-log
+    interpolation alone is off by up to ~1e-6 (relative) where ``|H|`` bends near the crossing,
+    as much as the cross-check's tolerance. ``locate`` (a fast approximation of ``mag``, e.g. by
+    :func:`seaopt.loop.statespace.modal_response`) scans the whole grid at once; the sign change it
+    finds is kept only when ``mag`` confirms it, else (and without ``locate``) ``mag`` itself is
+    scanned in chunks from the grid's low end, stopping at the first sign change.
     """
-    from scipy.optimize import brentq
-
+    if locate is not None:
+        found = float(first_crossings(DENSE, locate(DENSE), level))
+        k = int(np.searchsorted(DENSE, found)) if math.isfinite(found) else 0
+        if 0 < k < DENSE.size:
+            bracket = _bracket(mag, level, DENSE[k - 1], DENSE[k])
+            if bracket is not None:
+                return bracket
     for start in range(0, DENSE.size - 1, DENSE_CHUNK):
         stop = min(start + DENSE_CHUNK + 1, DENSE.size)  # one point of overlap with the next chunk
         w = DENSE[start:stop]
@@ -80,15 +93,21 @@ def first_dense_crossing(mag: Callable[[np.ndarray], np.ndarray], level: float) 
         if math.isnan(found):
             continue
         k = int(np.searchsorted(w, found))
-        a, b = w[max(k - 1, 0)], w[min(k, w.size - 1)]
-
-        def excess(x: float) -> float:
-            return float(np.log(mag(np.array([math.exp(x)]))[0] / level))
-
-        if a < b and excess(math.log(a)) * excess(math.log(b)) < 0.0:
-            return math.exp(brentq(excess, math.log(a), math.log(b), xtol=1e-14, rtol=1e-14))
-        return found
+        bracket = _bracket(mag, level, w[max(k - 1, 0)], w[min(k, w.size - 1)])
+        return found if bracket is None else bracket
     return math.nan
+
+
+def _bracket(mag: Callable[[np.ndarray], np.ndarray], level: float, a: float, b: float) -> float | None:
+    """The root of ``mag = level`` in ``[a, b]`` [rad/s] by Brent's method, or ``None`` if no sign change."""
+    from scipy.optimize import brentq
+
+    def excess(x: float) -> float:
+        return float(np.log(mag(np.array([math.exp(x)]))[0] / level))
+
+    if not (a < b and excess(math.log(a)) * excess(math.log(b)) < 0.0):
+        return None
+    return math.exp(brentq(excess, math.log(a), math.log(b), xtol=1e-14, rtol=1e-14))
 
 
 #: relative margin above the refined scan's maximum at which the Hamiltonian test certifies it
@@ -109,10 +128,11 @@ def hinf_norm(sys: ct.StateSpace, out: str, inp: str) -> float:
     """
     import control as ct
 
-    from ..loop.systems import channel_response
+    from ..loop.systems import channel_response, modal_response
 
     siso = sys[sys.output_labels.index(out), sys.input_labels.index(inp)]
-    grid = refined_max(lambda w: np.abs(channel_response(sys, out, inp, w)), DENSE)
+    grid = refined_max(lambda w: np.abs(channel_response(sys, out, inp, w)), DENSE,
+                       locate=lambda w: np.abs(modal_response(sys, 1j * w, (out, inp))))
     if _below(siso, grid * (1.0 + HINF_CERTIFY_RTOL)):
         return grid
     with warnings.catch_warnings():
@@ -255,10 +275,8 @@ class ControlScenario:
         return self.cached("bandwidth", self._bandwidth)
 
     def _bandwidth(self) -> float:
-        import control as ct
-
         from ..loop.measured_systems import map_function
-        from ..loop.systems import channel_response
+        from ..loop.systems import channel_response, modal_response
 
         dc = self.dc()
         level = abs(dc) / math.sqrt(2.0)
@@ -268,22 +286,22 @@ class ControlScenario:
             h = map_function(self.spec, "H_ry", self.design, self.load, self.diagrams)
             return first_dense_crossing(lambda w: np.abs(h(w)), level)
         cl = self.closed_loop()
-        if self.spec.delay > 0.0:  # the polynomial margin route is ill-conditioned with the Pade block
-            return first_dense_crossing(lambda w: np.abs(channel_response(cl, "y", "r", w)), level)
-        with np.errstate(all="ignore"):  # as in _margins
-            crossing = ct.stability_margins(cl[0, 0] * (1.0 / level), returnall=True)
-        _, _, _, _, wgc, _ = (np.atleast_1d(v) for v in crossing)
-        wgc = wgc[_in_range(wgc)]
-        return float(np.min(wgc)) if wgc.size else math.nan
+        return first_dense_crossing(lambda w: np.abs(channel_response(cl, "y", "r", w)), level,
+                                    locate=lambda w: np.abs(modal_response(cl, 1j * w, ("y", "r"))))
 
 
-def refined_max(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray) -> float:
-    """``max f`` on ``grid`` [rad/s], refined by a bounded search between the maximum's neighbours."""
+def refined_max(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
+                locate: Callable[[np.ndarray], np.ndarray] | None = None) -> float:
+    """``max f`` on ``grid`` [rad/s], refined by a bounded search between the maximum's neighbours.
+
+    ``locate`` (a fast approximation of ``f``, e.g. by :func:`seaopt.loop.statespace.modal_response`)
+    picks the grid point; ``f`` is then evaluated there and in the search only.
+    """
     from scipy.optimize import minimize_scalar
 
-    values = np.asarray(f(grid), dtype=float)
+    values = np.asarray(f(grid) if locate is None else locate(grid), dtype=float)
     i = int(np.argmax(values))
-    best = float(values[i])
+    best = float(values[i]) if locate is None else float(np.asarray(f(grid[i : i + 1]))[0])
     if 0 < i < grid.size - 1:
         res = minimize_scalar(lambda x: -float(np.asarray(f(np.array([math.exp(x)])))[0]),
                               bounds=(math.log(grid[i - 1]), math.log(grid[i + 1])), method="bounded",
@@ -292,12 +310,15 @@ def refined_max(f: Callable[[np.ndarray], np.ndarray], grid: np.ndarray) -> floa
     return best
 
 
-def peak_of(h: Callable[[np.ndarray], np.ndarray], dc: float, grid: np.ndarray = DENSE) -> float:
+def peak_of(h: Callable[[np.ndarray], np.ndarray], dc: float, grid: np.ndarray = DENSE,
+            locate: Callable[[np.ndarray], np.ndarray] | None = None) -> float:
     """``sup |h(jw)|`` over ``w >= 0``: the maximum on ``grid`` (:data:`DENSE`), refined.
 
     ``dc`` is the value at ``w = 0`` (the supremum includes it; pass 0 for a band above DC).
+    ``locate``: a fast approximation of ``h`` that picks the grid point (:func:`refined_max`).
     """
-    return max(refined_max(lambda w: np.abs(h(w)), grid), abs(dc))
+    scan = None if locate is None else (lambda w: np.abs(locate(w)))
+    return max(refined_max(lambda w: np.abs(h(w)), grid, scan), abs(dc))
 
 
 def map_peak(spec: LoopSpec, design: Design, load: Load | None, name: str,
@@ -311,4 +332,5 @@ def map_peak(spec: LoopSpec, design: Design, load: Load | None, name: str,
 
     h = map_function(spec, name, design, load, diagrams)
     re = h(np.array([EPS_DC, 2.0 * EPS_DC])).real
-    return peak_of(h, float((4.0 * re[0] - re[1]) / 3.0))
+    return peak_of(h, float((4.0 * re[0] - re[1]) / 3.0),
+                   locate=map_function(spec, name, design, load, diagrams, modal=True))

@@ -95,7 +95,9 @@ class Passive(Goal):
         from ..loop.systems import map_response_function
 
         h = map_response_function(c.spec, "H_qly", c.design, c.load, c.diagrams)
-        return -refined_max(lambda w: -port_cosine(h(w)), in_band(DENSE, *self.band))
+        fast = map_response_function(c.spec, "H_qly", c.design, c.load, c.diagrams, modal=True)
+        return -refined_max(lambda w: -port_cosine(h(w)), in_band(DENSE, *self.band),
+                            locate=lambda w: -port_cosine(fast(w)))
 
     def sampled(self, b: GuessBatch, load: Any) -> np.ndarray:
         inside = (b.omega >= self.band[0]) & (b.omega <= self.band[1])

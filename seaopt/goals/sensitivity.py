@@ -89,12 +89,14 @@ class ShiftedPeakGoal(Goal):
         from ..loop.systems import map_response_function
 
         h = map_response_function(c.spec, self.map_name, c.design, c.load, c.diagrams)
+        fast = map_response_function(c.spec, self.map_name, c.design, c.load, c.diagrams, modal=True)
         near = h(np.array([EPS_DC, 2.0 * EPS_DC]))
         dc = float((4.0 * near[0].real - near[1].real) / 3.0)  # Richardson, as every DC value of this route
         if abs(near[0]) > 1.5 * abs(near[1]):  # |h| ~ 1 / w: a pole at the origin (H_nu, free load)
             dc = math.inf
         lo, hi = self.band
-        return self.value_of(dense_supremum(self._shifted(h), dc + self.shift if lo == 0.0 else 0.0, lo, hi))
+        return self.value_of(dense_supremum(self._shifted(h), dc + self.shift if lo == 0.0 else 0.0, lo, hi,
+                                            locate=self._shifted(fast)))
 
     def sampled(self, b: GuessBatch, load: Any) -> np.ndarray:
         lo, hi = self.band
@@ -160,12 +162,13 @@ def in_band(grid: np.ndarray, lo: float, hi: float) -> np.ndarray:
 
 
 def dense_supremum(h: Callable[[np.ndarray], np.ndarray], dc: float, lo: float = 0.0,
-                   hi: float = math.inf) -> float:
+                   hi: float = math.inf, locate: Callable[[np.ndarray], np.ndarray] | None = None) -> float:
     """``sup |h|`` over ``[lo, hi]`` on python-control's dense grid, refined between neighbours.
 
-    ``dc`` counts as the value at the band's lower edge 0 (pass 0 for a band above DC).
+    ``dc`` counts as the value at the band's lower edge 0 (pass 0 for a band above DC);
+    ``locate``: a fast approximation of ``h`` that picks the grid point (:func:`peak_of`).
     """
-    return peak_of(h, dc, in_band(DENSE, lo, hi))
+    return peak_of(h, dc, in_band(DENSE, lo, hi), locate)
 
 
 @dataclass(frozen=True)

@@ -195,9 +195,13 @@ class OpenDiagram:
         )
         return cls(system, tuple(inputs), tuple(outputs), sign)
 
-    def closed(self, spec: LoopSpec, design: Design) -> ct.StateSpace:
-        """The loop closed by the controller of ``design``: exogenous inputs to outputs, balanced."""
-        k = controller_system(spec, design)
+    def closed(self, spec: LoopSpec, design: Design,
+               controller: ct.StateSpace | None = None) -> ct.StateSpace:
+        """The loop closed by the controller of ``design``: exogenous inputs to outputs, balanced.
+
+        ``controller``: :func:`controller_system` of ``spec`` and ``design``, if already built.
+        """
+        k = controller_system(spec, design) if controller is None else controller
         g, k = _scaled_taps(self.system, k)
         closed = g.lft(k, len(_FEEDS), len(_TAPS))
         A, B, C, D = balance(closed.A, closed.B, closed.C, closed.D)
@@ -266,6 +270,9 @@ class Diagrams:
 
     def __init__(self) -> None:
         self._open: OrderedDict[Hashable, OpenDiagram] = OrderedDict()
+        # the last design's controller and closed loops: one design's checks close each diagram once
+        self._design: tuple[LoopSpec, Design] | None = None
+        self._closed: dict[Hashable, ct.StateSpace] = {}
 
     def __len__(self) -> int:
         return len(self._open)
@@ -288,3 +295,18 @@ class Diagrams:
         if len(self._open) > DIAGRAMS_KEPT:
             self._open.popitem(last=False)
         return made
+
+    def closed(self, kind: str, spec: LoopSpec, load: Load | None, design: Design,
+               nominal: bool = False) -> ct.StateSpace:
+        """:meth:`open` of ``kind`` closed by ``design`` (:meth:`OpenDiagram.closed`).
+
+        The controller and the closed loops of the last design asked for are kept, so the
+        checks of one design build its controller once and close each diagram once.
+        """
+        if self._design != (spec, design):
+            self._design, self._closed = (spec, design), {"controller": controller_system(spec, design)}
+        key = (kind, load, nominal)
+        if key not in self._closed:
+            self._closed[key] = self.open(kind, spec, load, nominal).closed(
+                spec, design, self._closed["controller"])
+        return self._closed[key]

@@ -75,14 +75,16 @@ def _closed(name: str, p: np.ndarray, k_r: np.ndarray, k_c: np.ndarray) -> np.nd
 
 
 def map_function(spec: LoopSpec, name: str, design: Design, load: Load | None = None,
-                 diagrams: Diagrams | None = None) -> Callable[[np.ndarray], np.ndarray]:
+                 diagrams: Diagrams | None = None, *,
+                 modal: bool = False) -> Callable[[np.ndarray], np.ndarray]:
     """``omega -> H(j omega)`` through python-control: on the data where the map sees the plant.
 
     Without a measured plant, for the nominal loop and for ``H_qly`` this is
-    :func:`seaopt.loop.systems.map_response_function` itself (``diagrams`` as there).
+    :func:`seaopt.loop.systems.map_response_function` itself (``diagrams`` and ``modal`` as there;
+    on the data ``modal`` changes nothing).
     """
     if spec.measured is None or load is None or name == "H_qly":
-        return map_response_function(spec, name, design, load, diagrams)
+        return map_response_function(spec, name, design, load, diagrams, modal=modal)
     plant = plant_frd(spec, load)
 
     def response(omega: np.ndarray) -> np.ndarray:

@@ -13,7 +13,12 @@ from scipy.linalg import matrix_balance
 
 from .poly import real_coeffs
 
-__all__ = ["realise", "balance", "state_space_response", "channel_response"]
+__all__ = ["realise", "balance", "state_space_response", "channel_response", "modal_response",
+           "MODAL_COND_MAX"]
+
+#: eigenvector condition number above which :func:`modal_response` solves as
+#: :func:`state_space_response` does (a near-defective ``A`` makes the modal sum inaccurate)
+MODAL_COND_MAX = 1e8
 
 
 def _observable_form(
@@ -184,6 +189,37 @@ def state_space_response(
     else:
         M = s[:, None, None] * np.eye(n)[None, :, :] - A[None, :, :]
         h = C @ np.linalg.solve(M, np.broadcast_to(B, (s.size, *B.shape))) + D
+    return h[:, 0, 0] if channel is not None else h
+
+
+def modal_response(
+    sys: ct.StateSpace, s: np.ndarray, channel: tuple[int | str, int | str] | None = None
+) -> np.ndarray:
+    """:func:`state_space_response` through the eigenvectors of ``A``: for scans, ten times faster.
+
+    ``C (sI - A)^-1 B + D = (C V) diag(1 / (s - lambda)) (V^-1 B) + D`` costs one eigendecomposition
+    and then ``n`` divisions per point instead of an LU solve per point. Its error grows with the
+    condition number of ``V`` and where the response is a near-cancellation of its modes (about
+    3e-8 relative at 1e-3 rad/s on the report's transparency loop, against 1e-13 for the solves),
+    so callers use it to *locate* a peak or a crossing on a dense grid and then refine and report
+    on :func:`state_space_response`. Above :data:`MODAL_COND_MAX` it is :func:`state_space_response`.
+    Arguments and shapes as there.
+    """
+    s = np.atleast_1d(np.asarray(s, dtype=complex))
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
+    if channel is not None:
+        out, inp = channel
+        i = sys.output_labels.index(out) if isinstance(out, str) else out
+        j = sys.input_labels.index(inp) if isinstance(inp, str) else inp
+        B, C, D = B[:, j : j + 1], C[i : i + 1], D[i : i + 1, j : j + 1]
+    if A.shape[0] == 0:
+        return state_space_response(sys, s, channel)
+    lam, V = np.linalg.eig(A)
+    if not np.linalg.cond(V) <= MODAL_COND_MAX:
+        return state_space_response(sys, s, channel)
+    left, right = C @ V, np.linalg.solve(V, B)  # (p, n) and (n, m)
+    residues = (left.T[:, :, None] * right[:, None, :]).reshape(lam.size, -1)  # (n, p m)
+    h = ((1.0 / (s[:, None] - lam[None, :])) @ residues).reshape(s.size, *D.shape) + D
     return h[:, 0, 0] if channel is not None else h
 
 

@@ -78,7 +78,12 @@ from .diagram import (  # re-exported (__all__)
 )
 from .model import Load
 from .responses import MAPS, LoopSpec
-from .statespace import channel_response, realise, state_space_response  # re-exported (__all__)
+from .statespace import (  # re-exported (__all__)
+    channel_response,
+    modal_response,
+    realise,
+    state_space_response,
+)
 
 __all__ = [
     "CLOSED_LOOP_INPUTS",
@@ -88,6 +93,7 @@ __all__ = [
     "realise",
     "state_space_response",
     "channel_response",
+    "modal_response",
     "actuator_block",
     "load_block",
     "dob_block",
@@ -137,7 +143,7 @@ def closed_loop(spec: LoopSpec, design: Design, load: Load | None = None,
     >>> sys.nstates, sys.input_labels, sys.output_labels
     (7, ['r', 'd', 'n', 'n_dot'], ['y', 'u'])
     """
-    return _kept(diagrams).open("closed_loop", spec, load).closed(spec, design)
+    return _kept(diagrams).closed("closed_loop", spec, load, design)
 
 
 def transparency_loop(spec: LoopSpec, design: Design, *, nominal: bool = False,
@@ -161,7 +167,7 @@ def transparency_loop(spec: LoopSpec, design: Design, *, nominal: bool = False,
         Inputs ``q_l_dot`` [rad/s] and ``q_l_ddot`` [rad/s^2], output ``y`` [N m];
         ``H_qly(jw) = jw G_{y,q_l_dot}(jw) + (jw)^2 G_{y,q_l_ddot}(jw)``.
     """
-    return _kept(diagrams).open("transparency", spec, None, nominal).closed(spec, design)
+    return _kept(diagrams).closed("transparency", spec, None, design, nominal)
 
 
 def loop_gain_system(spec: LoopSpec, design: Design, load: Load | None = None,
@@ -177,7 +183,7 @@ def loop_gain_system(spec: LoopSpec, design: Design, load: Load | None = None,
     control.StateSpace
         Input ``tau_m``, output ``u_return = -u`` [N m].
     """
-    return _kept(diagrams).open("loop_gain", spec, load).closed(spec, design)
+    return _kept(diagrams).closed("loop_gain", spec, load, design)
 
 
 def map_response(
@@ -207,32 +213,35 @@ def map_response(
 
 
 def map_response_function(
-    spec: LoopSpec, name: str, design: Design, load: Load | None = None, diagrams: Diagrams | None = None
+    spec: LoopSpec, name: str, design: Design, load: Load | None = None, diagrams: Diagrams | None = None,
+    *, modal: bool = False,
 ) -> Callable[[np.ndarray], np.ndarray]:
     """``omega -> H(j omega)`` from the python-control systems, built once (see :func:`map_response`).
 
-    ``diagrams``: as in :func:`closed_loop`.
+    ``diagrams``: as in :func:`closed_loop`. ``modal``: evaluate by :func:`modal_response` (fast,
+    less accurate at low frequency: to locate a peak or crossing, never to report one).
     """
+    solve = modal_response if modal else state_space_response
     if name not in MAPS:
         raise ValueError(f"unknown map {name!r}; choose one of {', '.join(MAPS)}")
     if name == "H_qly":
         tl = transparency_loop(spec, design, nominal=load is None, diagrams=diagrams)
 
         def qly(omega: np.ndarray) -> np.ndarray:
-            s = 1j * np.atleast_1d(np.asarray(omega, dtype=float))
-            both = state_space_response(tl, s)[:, 0, :]  # one solve for the two input columns
+            s = _jw(omega)
+            both = solve(tl, s)[:, 0, :]  # one solve for the two input columns
             return s * both[:, 0] + s * s * both[:, 1]
 
         return qly
     if name in ("L", "S", "T"):
         lg = loop_gain_system(spec, design, load, diagrams)
         if name == "L":
-            return lambda omega: channel_response(lg, "u_return", "tau_m", omega)
+            return lambda omega: solve(lg, _jw(omega), ("u_return", "tau_m"))
         # the loop gain of the opened diagram, closed here: 1 / (1 + L) and L / (1 + L)
         sens = ct.feedback(ct.ss([], [], [], [[1.0]]), lg)
         comp = ct.feedback(lg, ct.ss([], [], [], [[1.0]]))
         sys = sens if name == "S" else comp
-        return lambda omega: channel_response(sys, sys.output_labels[0], sys.input_labels[0], omega)
+        return lambda omega: solve(sys, _jw(omega), (0, 0))
     cl = closed_loop(spec, design, load, diagrams)
     if name in ("H_ny", "H_nu"):
         out = "y" if name == "H_ny" else "u"
@@ -241,13 +250,17 @@ def map_response_function(
         n, n_dot = cl.input_labels.index("n"), cl.input_labels.index("n_dot")
 
         def noise(omega: np.ndarray) -> np.ndarray:
-            s = 1j * np.atleast_1d(np.asarray(omega, dtype=float))
-            h = state_space_response(cl, s)[:, row, :]  # one solve for both noise columns
+            s = _jw(omega)
+            h = solve(cl, s)[:, row, :]  # one solve for both noise columns
             return h[:, n] + s * h[:, n_dot]
 
         return noise
     out, inp = {"H_ry": ("y", "r"), "H_dy": ("y", "d"), "H_ru": ("u", "r")}[name]
-    return lambda omega: channel_response(cl, out, inp, omega)
+    return lambda omega: solve(cl, _jw(omega), (out, inp))
+
+
+def _jw(omega: np.ndarray) -> np.ndarray:
+    return 1j * np.atleast_1d(np.asarray(omega, dtype=float))
 
 
 def closed_loop_poles(spec: LoopSpec, design: Design, load: Load | None = None,
