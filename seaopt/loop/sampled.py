@@ -49,14 +49,16 @@ def first_crossings(omega: np.ndarray, mag: np.ndarray, level: float | np.ndarra
     m = np.atleast_2d(np.asarray(mag, dtype=float))
     lev = np.broadcast_to(np.asarray(level, dtype=float), (m.shape[0],))
     with np.errstate(divide="ignore", invalid="ignore"):
-        g = np.log(m) - np.log(lev)[:, None]
-    change = np.sign(g[:, :-1]) != np.sign(g[:, 1:])
+        side = np.sign(m - lev[:, None])  # the sign of log(m / level), without a log per point
+    change = side[:, :-1] != side[:, 1:]
     has = change.any(axis=1)
     rows = np.flatnonzero(has)
     i = np.argmax(change[rows], axis=1)
     lw = np.log(np.asarray(omega, dtype=float))
     a, b = lw[i], lw[i + 1]
-    ga, gb = g[rows, i], g[rows, i + 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ga = np.log(m[rows, i]) - np.log(lev[rows])
+        gb = np.log(m[rows, i + 1]) - np.log(lev[rows])
     out = np.full(m.shape[0], math.nan)
     out[rows] = np.exp(a - ga * (b - a) / (gb - ga))
     return out if np.ndim(mag) > 1 else out.reshape(())
