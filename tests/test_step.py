@@ -172,6 +172,51 @@ def test_parametric_time_is_differentiable():
             assert_allclose([value, slope], r.at(tt)[:2], rtol=1e-9, atol=1e-10)
 
 
+def test_chain_derivatives_are_the_responses():
+    """``derivatives(t)``: ``y`` and ``y'`` of the exact response, ``y''`` its slope's slope."""
+    spec, load, d = PAPER.spec(), Load(I_l=0.04), DESIGNS[1]
+    chain = StepChain(spec, "H_ry", d.Kp, d.Kd, d.wc, load.I_l, load.d_l, doubling_grid(1.0, 1e5))
+    t = ca.SX.sym("t")
+    f = ca.Function("f", [t], list(chain.derivatives(t)))
+    r = step_response(spec, "H_ry", d, load)
+    for at in (2.7e-3, 0.05):
+        y, d1, d2 = (float(v) for v in f(at))
+        h = 1e-6 * at
+        slope_of_slope = (r.at(at + h)[1] - r.at(at - h)[1]) / (2.0 * h)  # central difference, O(h^2)
+        assert_allclose([y, d1], r.at(at)[:2], rtol=1e-9, atol=1e-10)
+        assert_allclose(d2, slope_of_slope, rtol=1e-5)
+
+
+@pytest.mark.parametrize("offset", [0.8, 0.95, 0.97, 0.99, 1.0, 1.01, 1.03, 1.05, 1.2])
+def test_the_peak_sample_follows_the_peak(offset):
+    """From a base near the exact peak time, the uphill steps land on the peak; a sample never exceeds it."""
+    from seaopt.goals.step import UPHILL_STEPS
+
+    spec, load, d = PAPER.spec(), Load(I_l=0.04), DESIGNS[1]
+    goal = Overshoot(5.0)
+    chain = StepChain(spec, "H_ry", d.Kp, d.Kd, d.wc, load.I_l, load.d_l, doubling_grid(1.0, 1e5))
+    base = ca.SX.sym("t0")
+    t = base
+    for _ in range(UPHILL_STEPS):
+        t = goal.uphill(chain, t, goal.level)
+    f = ca.Function("f", [base], [chain.at(t)[0]])
+    top, when = step_response(spec, "H_ry", d, load).peak()
+    y = float(f(offset * when))
+    assert y <= top * (1.0 + 1e-12)  # a sample of y, wherever it lands
+    # measured: 1e-13 from 1 % off, 2e-10 from 3 %, 2.4e-8 from 5 %, 1e-6 from 20 %
+    gap = abs(offset - 1.0)
+    rtol = 1e-12 if gap <= 0.01 else 1e-9 if gap <= 0.03 else 3e-8 if gap <= 0.05 else 1e-5
+    assert_allclose(y, top, rtol=rtol)
+
+
+def test_a_step_goal_needs_one_exchange_on_the_paper():
+    """The peak sample follows the peak inside a solve: paper_step needs one exchange, not two."""
+    problem = load_problem("problems/paper_step.toml")
+    result = Tuner().tune(problem)
+    assert result.status == "optimal"
+    assert result.solver.solves == 2  # the first solve, then one exchange (before the peak sample: 3)
+
+
 def test_batch_step_is_the_exact_response():
     spec, load = PAPER.spec(), Load(I_l=0.04)
     t = np.array([1e-3, 5e-3, 2e-2, 0.3])

@@ -12,8 +12,11 @@ NLP form, on :class:`seaopt.loop.step_cx.StepChain` (samples ``t_k`` of a doubli
 ``1 / (8 omega_max)`` to past ``8 / omega_min`` of the problem's grid, and parametric times), at
 every load, with ``e = y / y_f - 1``; every bound is moved inwards by :data:`seaopt.goals.step_base.RELAX`:
 
-- overshoot: ``e(t_k) <= OS / 100`` at every sample and at three movable samples (the exchange step
-  puts them on the exact peak);
+- overshoot: ``e(t_k) <= OS / 100`` at every sample and at one sample that follows the peak: from a
+  movable base time per load (the exchange step puts it on the exact peak),
+  :data:`UPHILL_STEPS` safeguarded Newton steps on the excess (:meth:`_PeakGoal.uphill`) move it
+  to the nearest maximum of the current design, so the row holds the peak itself while the design
+  moves;
 - rise time: the crossing times as variables, ``y(t_10) = 0.1 y_f`` and ``y(t_90) = 0.9 y_f`` at those
   (decision-variable) times, ``y`` below each level on a band of ratios of its crossing time (so both
   are first crossings) and ``t_90 - t_10 <= level``;
@@ -26,7 +29,8 @@ every load, with ``e = y / y_f - 1``; every bound is moved inwards by :data:`sea
   bound of the IAE, and exact once the signs are those of ``y - 1`` and the splits sit on its zeros;
   the exchange step sets them from the exact response (the splits on the zeros whose intervals lose
   most), and the bound's gradient there is the IAE's (``y - 1 = 0`` at the splits);
-- disturbance peak ``P``: ``(y(t_k) / P)^2 <= 1`` at every sample and three movable ones;
+- disturbance peak ``P``: ``(y(t_k) / P)^2 <= 1`` at every sample and at one following the peak of
+  ``|y|``, as for the overshoot;
 - disturbance recovery: as the settling time with ``(y / 0.02)^2 <= 1``.
 
 The samples cannot see between themselves; the exact check decides, and the exchange step moves
@@ -53,8 +57,15 @@ from .step_base import BAND, N_MOVABLE, RELAX, StepGoal, chains, first_crossings
 from .step_control import ControlStep
 from .step_iae import IAE
 
-__all__ = ["Overshoot", "RiseTime", "SettlingTime", "IAE", "DisturbancePeak", "DisturbanceRecovery",
-           "STEP_GOALS"]
+#: the most one uphill step of a peak goal's sample moves it: this fraction of its time
+UPHILL_REACH = 0.25
+#: uphill steps from the movable base to the sample that follows the peak: from 3 % away (an
+#: exchange's base, where the design moved little) three leave it within 1e-9 of the peak, from
+#: 5 % within 3e-8 (tests/test_step.py); farther off, the exchange moves the base again
+UPHILL_STEPS = 3
+
+__all__ = ["UPHILL_REACH", "UPHILL_STEPS", "Overshoot", "RiseTime", "SettlingTime", "IAE", "DisturbancePeak",
+           "DisturbanceRecovery", "STEP_GOALS"]
 
 
 # ---------------------------------------------------------------------------------- peaks
@@ -76,11 +87,32 @@ class _PeakGoal(StepGoal):
     def rows(self, b: RowBuilder) -> None:
         level = b.level(self)
         grid = chains(b, self.map_name)[0].grid
-        extra = self._movable(b, np.geomspace(grid.times[0], grid.times[-1], N_MOVABLE + 2)[1:-1])
+        middle = math.sqrt(grid.times[0] * grid.times[-1])  # until the exchange puts it on the peak
+        base = b.sample(f"{self.key}:t", np.full((b.n_scenarios, 1), middle))
         for i, ch in enumerate(chains(b, self.map_name)):
             b.add(f"{self.key}[{i}]", self.excess(ch.y, ch, level), -math.inf, -RELAX)
-            at = ca.vertcat(*(ch.at(extra[i, j])[0] for j in range(N_MOVABLE)))
-            b.add(f"{self.key}:refine[{i}]", self.excess(at, ch, level), -math.inf, -RELAX)
+            t = base[i, 0]
+            for _ in range(UPHILL_STEPS):
+                t = self.uphill(ch, t, level)
+            b.add(f"{self.key}:peak[{i}]", self.excess(ch.at(t)[0], ch, level), -math.inf, -RELAX)
+
+    def uphill(self, ch: StepChain, t0: Any, level: Any) -> Any:
+        """One safeguarded Newton step from ``t0`` [s] towards the nearest maximum of the excess.
+
+        With ``g(t)`` the excess at ``t`` (from the state at ``t0``: ``y' = (M xi)_0``,
+        ``y'' = (M^2 xi)_0``), the step ``g' / sqrt(g''^2 + (g' / t0)^2)`` is Newton's
+        ``-g' / g''`` at a maximum (``g'' < 0``, ``g'`` small), moves uphill elsewhere, is smooth in
+        the design and never exceeds ``t0``; ``tanh`` keeps it within :data:`UPHILL_REACH` of ``t0``.
+        Every sample of ``y`` is a valid row of a peak goal, wherever it lands.
+        """
+        y, d1, d2 = ch.derivatives(t0)
+        tau = ca.SX.sym("tau")
+        g = self.excess(y + d1 * tau + 0.5 * d2 * tau * tau, ch, level)
+        g1 = ca.substitute(ca.jacobian(g, tau), tau, 0.0)
+        g2 = ca.substitute(ca.hessian(g, tau)[0], tau, 0.0)
+        step = g1 / ca.sqrt(g2 * g2 + (g1 / t0) ** 2 + (1e-12 / (t0 * t0)) ** 2)
+        reach = UPHILL_REACH * t0
+        return t0 + reach * ca.tanh(step / reach)
 
     def exchange(self, x: ExchangeContext) -> None:
         if self.key not in x.violated:
@@ -89,7 +121,7 @@ class _PeakGoal(StepGoal):
         for i, load in enumerate(x.loads):
             r = self.response(x.spec, x.design, load)
             if self.metric(r) > self.level:
-                t[i] = moved(t[i], self.peak(r)[1], math.inf)
+                t[i] = self.peak(r)[1]
         x.move(f"{self.key}:t", t)
 
 

@@ -166,6 +166,17 @@ class StepChain:
 
     def at(self, t: Any) -> tuple[ca.SX, ca.SX]:
         """``(y(t), q(t))`` at a parametric time ``t`` [s] in ``[0, grid.times[-1]]`` (an SX parameter)."""
+        v = self.state(t)
+        return v[0] + self.direct, v[self.n]
+
+    def derivatives(self, t: Any) -> tuple[ca.SX, ca.SX, ca.SX]:
+        """``(y, y', y'')`` at a parametric time ``t > 0`` [s, 1/s, 1/s^2 per unit of y]."""
+        v = self.state(t)
+        mv = ca.mtimes(self.M, v)
+        return v[0] + self.direct, mv[0], ca.mtimes(self.M, mv)[0]
+
+    def state(self, t: Any) -> ca.SX:
+        """The augmented state ``xi(t)`` at a parametric time ``t`` [s] (see the module docstring)."""
         h0 = self.grid.h0
         t = ca.fmin(ca.fmax(t, 0.0), float(self.grid.times[-1]))
         count = ca.floor(t / h0)
@@ -174,5 +185,4 @@ class StepChain:
         for j in range(self.grid.rungs):
             bit = ca.fmod(ca.floor(count / 2.0**j), 2.0)
             v = v + bit * (ca.mtimes(self.ladder[j], v) - v)
-        v = _taylor_apply(self.M * (t - count * h0), v)
-        return v[0] + self.direct, v[self.n]
+        return _taylor_apply(self.M * (t - count * h0), v)
