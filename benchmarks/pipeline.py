@@ -44,7 +44,6 @@ from scipy import optimize
 from seaopt import evaluate
 from seaopt.check import transparency_crossover
 from seaopt.goals.control import ControlScenario
-from seaopt.loop import systems
 from seaopt.problem import TuningProblem, load_problem
 from seaopt.tuning import solve as solve_module
 from seaopt.tuning.guess import grid_guess, landscape
@@ -153,10 +152,15 @@ def ipopt_per_iteration(n_x: int, n_g: int, repeats: int = 15) -> float:
 
 
 def cross_check_parts(problem: TuningProblem, tuner: Tuner, design: Any, repeats: int) -> dict[str, float]:
-    """Median [ms] of each python-control piece the cross-check of ``design`` uses, at the first load."""
+    """Median [ms] of each python-control piece the cross-check of ``design`` uses, at the first load.
+
+    The closing is timed on the open diagram itself (the store keeps the last design's closed
+    loops); the other pieces then run on the loops the store keeps closed for ``design``.
+    """
     spec, load, kept = problem.spec(), problem.loads[0], tuner.diagrams()
+    opened = kept.open("closed_loop", spec, load)
     parts: dict[str, Callable[[], Any]] = {
-        "close one kept diagram (LFT)": lambda: systems.closed_loop(spec, design, load, kept),
+        "close one kept diagram (controller + LFT)": lambda: opened.closed(spec, design),
         "H-inf norm (norm + refined scan)": lambda: ControlScenario(spec, design, load, {}, kept).hinf(
             "u", "r", nominal=True),
         "margins (stability_margins)": lambda: ControlScenario(spec, design, load, {}, kept).margins(),
