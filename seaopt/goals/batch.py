@@ -120,9 +120,13 @@ def _sampled_margins(L: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.n
     # every crossing of every design at once; candidates in row-major order, as a loop would see them
     n = L.shape[0]
     pm, dm, gm = np.full(n, np.inf), np.full(n, np.inf), np.full(n, np.inf)
-    lm = np.log(np.abs(L))
-    r, i = np.nonzero(np.sign(lm[:, :-1]) != np.sign(lm[:, 1:]))
-    t = lm[r, i] / (lm[r, i] - lm[r, i + 1])
+    mag = np.abs(L)
+    with np.errstate(invalid="ignore"):
+        side = np.sign(mag - 1.0)  # the sign of log |L|, without a log per point
+    r, i = np.nonzero(side[:, :-1] != side[:, 1:])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        la, lb = np.log(mag[r, i]), np.log(mag[r, i + 1])
+    t = la / (la - lb)
     w = omega[i] * (omega[i + 1] / omega[i]) ** t
     theta = np.angle(L[r, i]) + t * np.angle(L[r, i + 1] / L[r, i])
     theta = (theta + math.pi) % (2 * math.pi) - math.pi
