@@ -20,9 +20,11 @@ rebuild      a fresh TuningNLP and a fresh gridded guess for every point (the da
 
 Every point is solved with :meth:`seaopt.Tuner.solve_checked`: IPOPT, then the exact metrics
 (``seaopt.evaluate(..., check=False)``), and where they find a dip or peak between the NLP's samples
-the samples move there and the same NLP re-solves (the exchange step, no rebuild). Totals include
-everything each way needs (builds, guesses, starts, solves, exact checks, exchanges); the table
-also gives the IPOPT time and the exact-check time apart. The figure shows
+the samples move there and the same NLP re-solves (the exchange step, no rebuild); then the
+python-control cross-check of the design (``seaopt.evaluate.cross_check_plants`` on the tuner's
+kept block diagrams). Totals include everything each way needs (builds, guesses, starts, solves,
+exact checks, exchanges, cross-checks); the table also gives the IPOPT, exact-check and
+cross-check times apart. The figure shows
 ``omega_b`` against ``omega_0dB`` at the design load, one colour per effort bound, with the
 report's and the previous design evaluated the same way.
 
@@ -55,6 +57,7 @@ import numpy as np
 from _common import jsonable, machine, md_table  # benchmarks/_common.py, beside this script
 
 from seaopt import evaluate
+from seaopt.evaluate import cross_check_plants
 from seaopt.goals.sampling import Samples
 from seaopt.problem import Grid, TuningProblem, load_problem
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
@@ -93,10 +96,11 @@ def order(weights: list[float], efforts: list[float]) -> list[tuple[float, float
     return out
 
 
-def _point(solved: CheckedSolve, wall_s: float) -> dict[str, Any]:
+def _point(solved: CheckedSolve, wall_s: float, cross_s: float, agrees: bool) -> dict[str, Any]:
     raw, ev = solved.raw, solved.evaluation
     solve_s = sum(r.solve_s for r in solved.solves)
     return {"Kp": raw.Kp, "Kd": raw.Kd, "wc": raw.wc, "x": raw.x, "status": raw.return_status,
+            "cross_s": cross_s, "agrees": agrees,
             "converged": IPOPT_STATUS.get(raw.return_status) == "solved",
             "iterations": sum(r.iterations for r in solved.solves), "solves": len(solved.solves),
             "exchanges": solved.exchanges, "solve_s": solve_s, "check_s": wall_s - solve_s,
@@ -107,10 +111,13 @@ def _point(solved: CheckedSolve, wall_s: float) -> dict[str, Any]:
 
 def _solved(tuner: Tuner, nlp: TuningNLP, problem: TuningProblem, x0: np.ndarray,
             samples: Samples | None = None) -> tuple[dict[str, Any], Samples | None]:
-    """Solve from ``x0``, check exactly and exchange samples where the check finds a gap."""
+    """Solve from ``x0``, check exactly, exchange samples where the check finds a gap, cross-check."""
     t0 = time.perf_counter()
     solved = tuner.solve_checked(nlp, problem, [x0], samples=samples)
-    return _point(solved, time.perf_counter() - t0), solved.samples
+    t1 = time.perf_counter()
+    ev = solved.evaluation
+    check = cross_check_plants(problem, ev.design, ev.scenarios, ev.variants, tuner.diagrams())
+    return _point(solved, t1 - t0, time.perf_counter() - t1, check.agrees), solved.samples
 
 
 # ----------------------------------------------------------------------------- the two ways
@@ -193,6 +200,7 @@ def summary(runs: dict[str, dict[str, Any]]) -> dict[str, Any]:
             "points": len(pts), "solves": sum(p["solves"] for p in pts),
             "exchanges": sum(p["exchanges"] for p in pts),
             "ipopt_total_s": sum(p["solve_s"] for p in pts), "check_total_s": sum(p["check_s"] for p in pts),
+            "cross_total_s": sum(p["cross_s"] for p in pts), "agree": sum(p["agrees"] for p in pts),
             "median_solve_ms": 1e3 * statistics.median(p["solve_s"] for p in pts),
             "total_iterations": sum(p["iterations"] for p in pts),
             "converged": sum(p["converged"] for p in pts), "feasible": sum(p["feasible"] for p in pts),
@@ -219,13 +227,15 @@ def markdown(
            "rebuild's is not or has a higher objective (and vice versa).", ""]
     out.append(md_table(
         ["way", "total [s]", "rebuild / this", "builds", "build total [s]", "IPOPT total [s]",
-         "exact checks [s]", "solves (exchanges)", "median IPOPT per point [ms]",
-         "iterations (sum)", "IPOPT solved", "exact-feasible", "better / worse than rebuild"],
+         "exact checks [s]", "cross-checks [s]", "solves (exchanges)", "median IPOPT per point [ms]",
+         "iterations (sum)", "IPOPT solved", "exact-feasible", "python-control agrees",
+         "better / worse than rebuild"],
         [[name, f"{s[name]['total_s']:.2f}", f"{s[name]['rebuild_over_this']:.1f}x", s[name]["builds"],
           f"{s[name]['build_s']:.2f}", f"{s[name]['ipopt_total_s']:.2f}", f"{s[name]['check_total_s']:.2f}",
+          f"{s[name]['cross_total_s']:.2f}",
           f"{s[name]['solves']} ({s[name]['exchanges']})",
           f"{s[name]['median_solve_ms']:.4g}", s[name]["total_iterations"],
-          f"{s[name]['converged']}/{n}", f"{s[name]['feasible']}/{n}",
+          f"{s[name]['converged']}/{n}", f"{s[name]['feasible']}/{n}", f"{s[name]['agree']}/{n}",
           f"{s[name]['vs_rebuild']['better']} / {s[name]['vs_rebuild']['worse']}"] for name in WAYS]))
     out.append("")
     for name in WAYS:
@@ -328,6 +338,7 @@ def main(argv: list[str] | None = None) -> int:
                                                    points=args.grid_points))
     weights = weight_values(args.weights, args.spacing)
     pairs = order(weights, args.efforts)
+    import control  # noqa: F401 - the cross-check's import, paid once before any way is timed
     tuner = Tuner()
     tuner.fit(base)  # shared by both ways (the plant does not change)
     meta: dict[str, Any] = {"machine": machine(), "n_weights": len(weights), "n_efforts": len(args.efforts),

@@ -82,6 +82,7 @@ def test_quick_run(name, load, tmp_path, capsys):
         assert [runs[w]["builds"] for w in ("reuse-warm", "reuse-guess", "rebuild")] == [1, 1, 6]
         # the same NLP from the same gridded start must give the rebuild's designs
         assert data["summary"]["reuse-guess"]["vs_rebuild"]["worse"] == 0
+        assert all(data["summary"][w]["agree"] == 6 for w in ("reuse-warm", "reuse-guess", "rebuild"))
     if name == "cli":
         runs = data["runs"]
         assert {"interpreter", "import seaopt", "seaopt --help", "bad input", "import control", "seaopt tune",
