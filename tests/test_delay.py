@@ -17,7 +17,8 @@ from seaopt.errors import ValidationError
 from seaopt.loop import systems
 from seaopt.loop.metrics import scenario_metrics, stability
 from seaopt.loop.model import Load
-from seaopt.loop.responses import MAPS, LoopSpec, casadi_map, frequency_response
+from seaopt.loop.responses import MAPS, LoopSpec, frequency_response
+from seaopt.loop.responses_cx import casadi_map
 from seaopt.problem import load_problem
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
 from seaopt.tuning.solve import Tuner

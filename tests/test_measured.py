@@ -23,7 +23,8 @@ from seaopt.loop.measured import MeasuredPlant
 from seaopt.loop.measured_systems import map_function
 from seaopt.loop.model import Load, loaded_plant
 from seaopt.loop.poly import polyval
-from seaopt.loop.responses import MAPS, casadi_map, frequency_response
+from seaopt.loop.responses import MAPS, frequency_response
+from seaopt.loop.responses_cx import casadi_map
 from seaopt.problem import load_problem
 from seaopt.references import PREVIOUS_DESIGN
 

@@ -15,13 +15,13 @@ from seaopt.loop.model import Load
 from seaopt.loop.responses import (
     MAPS,
     build_factors,
-    casadi_map,
     dc_value,
     frequency_response,
     frequency_responses,
     response_function,
     return_difference,
 )
+from seaopt.loop.responses_cx import casadi_map
 from seaopt.references import PREVIOUS_DESIGN as PREVIOUS
 from seaopt.references import REPORT_DESIGN as REPORT
 

@@ -32,9 +32,9 @@ from seaopt.loop.poly import real_coeffs
 from seaopt.loop.responses import (
     MAPS,
     LoopSpec,
-    casadi_map,
     frequency_response,
 )
+from seaopt.loop.responses_cx import casadi_map
 
 OMEGA = np.logspace(-1, 5, 300)  # rad/s
 RTOL = 1e-9

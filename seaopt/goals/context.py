@@ -20,7 +20,8 @@ import numpy as np
 from ..loop.controller import Design
 from ..loop.metrics import ScenarioMetrics
 from ..loop.model import Load
-from ..loop.responses import LoopSpec, casadi_dc_value, casadi_map
+from ..loop.responses import LoopSpec
+from ..loop.responses_cx import casadi_dc_value, casadi_map
 from .sampling import Samples, bands
 
 __all__ = ["Scenario", "RowBuilder", "Block", "ExchangeContext", "StartContext"]

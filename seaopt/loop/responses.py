@@ -5,10 +5,10 @@ nominal model, the filter and the PD law as *values* of some arithmetic type.
 Three evaluators supply those values:
 
 - :func:`frequency_response` - numpy complex arrays on a frequency grid;
-- :func:`casadi_map` - CasADi ``(re, im)`` pairs (:class:`seaopt.loop.cx.Cx`),
-  symbolic in ``Kp, Kd, wc``, the load and the frequency;
-- :func:`dc_value` / :func:`casadi_dc_value` - leading terms at ``s = 0``
-  (:class:`seaopt.loop.poly.Leading`), for exact DC limits where a free load makes
+- :func:`seaopt.loop.responses_cx.casadi_map` - CasADi ``(re, im)`` pairs
+  (:class:`seaopt.loop.cx.Cx`), symbolic in ``Kp, Kd, wc``, the load and the frequency;
+- :func:`dc_value` / :func:`seaopt.loop.responses_cx.casadi_dc_value` - leading terms at
+  ``s = 0`` (:class:`seaopt.loop.poly.Leading`), for exact DC limits where a free load makes
   the maps 0/0 at the origin.
 
 A fourth, independent route (the block diagram in python-control) lives in
@@ -27,11 +27,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from .controller import Design, QFilter, check_proper, feedforward_gain
-from .cx import Cx
 from .measured import Correction, MeasuredPlant
 from .model import Actuator, Load, check_nonnegative, loaded_plant
 from .poly import Leading, polymul, polyval
@@ -45,16 +43,13 @@ __all__ = [
     "evaluate_factors",
     "build_factors",
     "response_function",
-    "cx_polyval",
     "MAP_FUNCTIONS",
     "frequency_response",
     "frequency_responses",
     "map_formula",
     "load_pair",
     "delay_factor",
-    "casadi_map",
     "dc_value",
-    "casadi_dc_value",
 ]
 
 #: Names of the closed-loop maps, in a fixed order.
@@ -373,44 +368,6 @@ def frequency_responses(
     return np.stack([frequency_response(spec, name, design, omega, ld) for ld in loads])
 
 
-def casadi_map(spec: LoopSpec, name: str, nominal: bool = False) -> ca.Function:
-    """CasADi function ``(omega, Kp, Kd, wc, I_l, d_l) -> (re, im)`` of one map.
-
-    Built with SX; call it with numbers or symbols, or ``.map(N)`` it over a grid.
-    With ``nominal=True`` the load inputs are accepted but unused.
-    """
-    fn = map_formula(name)
-    w, Kp, Kd, wc, I_l, d_l = (ca.SX.sym(n) for n in ("omega", "Kp", "Kd", "wc", "I_l", "d_l"))
-    s = Cx(0.0 * w, w)
-
-    def ratio(num: Sequence[Any], den: Sequence[Any]) -> Cx:
-        return cx_polyval(num, s) / cx_polyval(den, s)
-
-    delay = Cx(ca.cos(w * spec.delay), -ca.sin(w * spec.delay)) if spec.delay > 0.0 else None
-    corr = None if nominal or spec.correction is None else spec.correction.cx(w, I_l)
-    f = build_factors(spec, ratio, Kp, Kd, wc, None if nominal else (I_l, d_l), delay, corr)
-    h = Cx.lift(fn(f))
-    return ca.Function(
-        name, [w, Kp, Kd, wc, I_l, d_l], [h.re, h.im],
-        ["omega", "Kp", "Kd", "wc", "I_l", "d_l"], ["re", "im"],
-    )
-
-
-def cx_polyval(p: Sequence[Any], s: Cx) -> Cx:
-    """Polynomial ``p`` (highest power first, numbers or CasADi expressions) at ``s`` by Horner's rule.
-
-    Examples
-    --------
-    >>> v = cx_polyval([1.0, 0.0, 1.0], Cx(0.0, 2.0))  # s^2 + 1 at s = 2j
-    >>> (v.re, v.im)
-    (-3.0, 0.0)
-    """
-    acc = Cx.lift(p[0])
-    for c in p[1:]:
-        acc = acc * s + c
-    return acc
-
-
 def dc_value(spec: LoopSpec, name: str, design: Design, load: Load | None = None) -> float:
     """Exact value of a map at ``s = 0`` as a limit (0, finite or +-inf).
 
@@ -420,19 +377,3 @@ def dc_value(spec: LoopSpec, name: str, design: Design, load: Load | None = None
     fn = map_formula(name)
     f = build_factors(spec, Leading.ratio, design.Kp, design.Kd, design.wc, load_pair(load))
     return float(Leading.lift(fn(f)).limit())
-
-
-def casadi_dc_value(spec: LoopSpec, name: str, nominal: bool = False, d_l: float = 0.0) -> ca.Function:
-    """CasADi function ``(Kp, Kd, wc, I_l) -> value at s = 0`` of one map (finite limits only).
-
-    ``d_l`` is structural (a free load and a viscous one have different leading
-    orders), so it is fixed when the function is built.
-    """
-    fn = map_formula(name)
-    Kp, Kd, wc, I_l = (ca.SX.sym(n) for n in ("Kp", "Kd", "wc", "I_l"))
-    f = build_factors(spec, Leading.ratio, Kp, Kd, wc, None if nominal else (I_l, d_l))
-    lead = Leading.lift(fn(f))
-    if lead.order < 0:
-        raise ValueError(f"{name} is unbounded at s = 0 for this loop")
-    value = lead.coef if lead.order == 0 else ca.SX(0.0)
-    return ca.Function(f"{name}_dc", [Kp, Kd, wc, I_l], [value], ["Kp", "Kd", "wc", "I_l"], ["dc"])

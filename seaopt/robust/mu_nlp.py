@@ -39,7 +39,8 @@ from ..goals.requirements import Requirements
 from ..loop.controller import Design
 from ..loop.cx import Cx
 from ..loop.damping import DampingFit, fit_damping_rule
-from ..loop.responses import LoopSpec, build_factors, cx_polyval
+from ..loop.responses import LoopSpec, build_factors
+from ..loop.responses_cx import cx_polyval
 from ..problem import TuningProblem
 from ..tuning.guess import GridPoint
 from ..tuning.nlp import TuningNLP

@@ -23,7 +23,7 @@ import math
 import casadi as ca
 
 from ..goals.context import RowBuilder
-from ..loop.responses import casadi_map
+from ..loop.responses_cx import casadi_map
 
 __all__ = ["add_stability_rows"]
 
