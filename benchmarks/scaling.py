@@ -124,6 +124,8 @@ def measure(kind: str, n: int, repeats: int, common: dict[str, Any]) -> dict[str
     fit = DampingFit(**{**common["fit"], "coef": tuple(common["fit"]["coef"])})
     start = GridPoint(**common["start"])
     problem = sized(base, kind, n)
+    import scipy.linalg  # noqa: F401 - the build imports them lazily: not the NLP's memory
+    import scipy.optimize  # noqa: F401
     x = casadi.SX.sym("x")  # warm-up: load IPOPT's libraries before anything is measured
     casadi.nlpsol("warmup", "ipopt", {"x": x, "f": (x - 1) ** 2},
                   {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"})(x0=0)
