@@ -91,6 +91,19 @@ def test_one_frequency_at_a_time_matches_the_grid(spec, name, load, delay):
         assert_allclose(h(np.array([0.0])), at_dc)  # the array path, not a ZeroDivisionError
 
 
+@pytest.mark.parametrize("delay", [0.0, 2.5e-4])
+@pytest.mark.parametrize("load", LOADS, ids=LOAD_IDS)
+def test_maps_on_one_grid_share_their_factors_to_the_bit(spec, load, delay):
+    """``grid_responses`` evaluates the factors once; each map is still response_function's, exactly."""
+    from seaopt.loop.responses import grid_responses
+
+    spec = dataclasses.replace(spec, delay=delay)
+    for omega in (OMEGA, OMEGA[7:8]):  # a grid, and one frequency (the scalar route)
+        got = grid_responses(spec, MAPS, REPORT, omega, load)
+        for name in MAPS:
+            np.testing.assert_array_equal(got[name], response_function(spec, name, REPORT, load)(omega))
+
+
 @pytest.mark.parametrize("load", LOADS, ids=LOAD_IDS)
 @pytest.mark.parametrize("name", MAPS)
 def test_casadi_matches_numpy(spec, name, load):

@@ -27,7 +27,7 @@ import numpy as np
 from .characteristic import characteristic_polynomial
 from .controller import Design
 from .model import Load
-from .responses import LoopSpec, dc_value, response_function
+from .responses import LoopSpec, dc_value, grid_responses, response_function
 from .sampled import db, expected_origin_poles
 
 __all__ = [
@@ -74,7 +74,8 @@ class MetricGrid:
 Response = Callable[[np.ndarray], np.ndarray]
 
 
-def crossings(g: Callable[[np.ndarray], np.ndarray], omega: np.ndarray) -> list[float]:
+def crossings(g: Callable[[np.ndarray], np.ndarray], omega: np.ndarray,
+              values: np.ndarray | None = None) -> list[float]:
     """Every sign change of the real function ``g`` on ``omega``, root-found in ``log omega``.
 
     Sign changes between neighbouring grid points are bracketed directly. A pair of
@@ -84,10 +85,11 @@ def crossings(g: Callable[[np.ndarray], np.ndarray], omega: np.ndarray) -> list[
     and its neighbours comes within half of its value of zero, is refined by a bounded
     search; if ``g`` changes sign there, both crossings are bracketed on either side
     of that extremum. Exact zeros on grid points count once. Returned in increasing order.
+    ``values``: ``g(omega)`` when the caller has it already.
     """
     from scipy.optimize import minimize_scalar
 
-    values = g(omega)
+    values = g(omega) if values is None else values
     logw = np.log(omega)
 
     def h(x: float) -> float:
@@ -127,7 +129,8 @@ def _root(h: Callable[[float], float], lo: float, hi: float) -> float:
     return math.exp(brentq(h, lo, hi, xtol=1e-13, rtol=1e-13))
 
 
-def peak(h: Response, omega: np.ndarray, dc: float, at_infinity: bool = False) -> tuple[float, float]:
+def peak(h: Response, omega: np.ndarray, dc: float, at_infinity: bool = False,
+         values: np.ndarray | None = None) -> tuple[float, float]:
     """Supremum of ``|h(jw)|`` over ``w >= 0``: ``(value, omega_at_peak)``.
 
     The grid maximum is refined by a bounded search between its neighbours;
@@ -135,11 +138,12 @@ def peak(h: Response, omega: np.ndarray, dc: float, at_infinity: bool = False) -
     continuous-time map; a sampled one is periodic) so does the value at
     :data:`OMEGA_INF` (returned as ``omega = inf``): a map that is largest at DC or
     approaches its supremum as ``w -> inf`` (the nominal effort tends to
-    ``lambda + K_p`` from below) is not under-estimated.
+    ``lambda + K_p`` from below) is not under-estimated. ``values``: ``h(omega)`` when the
+    caller has it already.
     """
     from scipy.optimize import minimize_scalar
 
-    mag = np.abs(h(omega))
+    mag = np.abs(h(omega) if values is None else values)
     i = int(np.argmax(mag))
     best, where = float(mag[i]), float(omega[i])
     if 0 < i < len(omega) - 1:
@@ -226,34 +230,47 @@ class Crossover:
 
 
 def margins(
-    L: Response, omega: np.ndarray
+    L: Response, omega: np.ndarray, values: np.ndarray | None = None
 ) -> tuple[tuple[Crossover, ...], tuple[tuple[float, float], ...]]:
-    """Gain crossovers (with PM and DM) and phase crossovers ``(omega, gm_db)`` of ``L``."""
-    gains = crossings(lambda w: np.abs(L(w)) ** 2 - 1.0, omega)
+    """Gain crossovers (with PM and DM) and phase crossovers ``(omega, gm_db)`` of ``L``.
+
+    ``values``: ``L(omega)`` when the caller has it already.
+    """
+    on_grid = L(omega) if values is None else values
+    gains = crossings(lambda w: np.abs(L(w)) ** 2 - 1.0, omega, np.abs(on_grid) ** 2 - 1.0)
     cross = []
     for w in gains:
         theta = float(np.angle(L(np.array([w]))[0]))
         lag = (theta + math.pi) % (2.0 * math.pi)
         cross.append(Crossover(w, math.degrees(math.pi - abs(theta)), lag / w))
     phases = []
-    for w in crossings(lambda w: L(w).imag, omega):
+    for w in crossings(lambda w: L(w).imag, omega, on_grid.imag):
         value = L(np.array([w]))[0]
         if value.real < 0.0:
             phases.append((w, -20.0 * math.log10(abs(value))))
     return tuple(cross), tuple(phases)
 
 
-def bandwidth(H_ry: Response, dc: float, omega: np.ndarray) -> float:
-    """Smallest ``w > 0`` with ``|H_ry(jw)| = |H_ry(0)| / sqrt(2)`` [rad/s]; nan if none."""
+def bandwidth(H_ry: Response, dc: float, omega: np.ndarray, values: np.ndarray | None = None) -> float:
+    """Smallest ``w > 0`` with ``|H_ry(jw)| = |H_ry(0)| / sqrt(2)`` [rad/s]; nan if none.
+
+    ``values``: ``H_ry(omega)`` when the caller has it already.
+    """
     if not math.isfinite(dc) or dc == 0.0:
         return math.nan
-    found = crossings(lambda w: np.abs(H_ry(w)) ** 2 - 0.5 * dc * dc, omega)
+    level = 0.5 * dc * dc
+    found = crossings(lambda w: np.abs(H_ry(w)) ** 2 - level, omega,
+                      None if values is None else np.abs(values) ** 2 - level)
     return found[0] if found else math.nan
 
 
-def transparency_crossover(H_qly: Response, omega: np.ndarray) -> float:
-    """Smallest ``w > 0`` with ``|H_qly(jw)| = 1`` [rad/s]; nan if none."""
-    found = crossings(lambda w: np.abs(H_qly(w)) ** 2 - 1.0, omega)
+def transparency_crossover(H_qly: Response, omega: np.ndarray, values: np.ndarray | None = None) -> float:
+    """Smallest ``w > 0`` with ``|H_qly(jw)| = 1`` [rad/s]; nan if none.
+
+    ``values``: ``H_qly(omega)`` when the caller has it already.
+    """
+    found = crossings(lambda w: np.abs(H_qly(w)) ** 2 - 1.0, omega,
+                      None if values is None else np.abs(values) ** 2 - 1.0)
     return found[0] if found else math.nan
 
 
@@ -327,13 +344,19 @@ def scenario_metrics(
         Bracketing grid (default :class:`MetricGrid`).
     """
     omega = (grid or MetricGrid()).omega()
-    resp = {n: _response(spec, n, design, load) for n in ("H_ry", "H_dy", "H_ny", "H_ru", "H_qly", "L")}
+    names = ("H_ry", "H_dy", "H_ny", "H_ru", "H_qly", "L")
+    resp = {n: _response(spec, n, design, load) for n in names}
+    on = grid_responses(spec, names, design, omega, load)  # one evaluation of the factors for all
     dc = {n: dc_value(spec, n, design, load) for n in ("H_ry", "H_dy", "H_ny", "H_ru")}
-    cross, phase_cross = margins(resp["L"], omega)
-    w_b = bandwidth(resp["H_ry"], dc["H_ry"], omega)
-    w_0 = transparency_crossover(resp["H_qly"], omega)
+    cross, phase_cross = margins(resp["L"], omega, on["L"])
+    w_b = bandwidth(resp["H_ry"], dc["H_ry"], omega, on["H_ry"])
+    w_0 = transparency_crossover(resp["H_qly"], omega, on["H_qly"])
     gm = min((g for _, g in phase_cross), key=abs, default=math.inf)
-    effort_loaded = math.inf if math.isinf(dc["H_ru"]) else peak(resp["H_ru"], omega, dc["H_ru"], True)[0]
+
+    def sup(name: str) -> float:
+        return peak(resp[name], omega, dc[name], True, on[name])[0]
+
+    effort_loaded = math.inf if math.isinf(dc["H_ru"]) else sup("H_ru")
     return ScenarioMetrics(
         I_l=load.I_l,
         d_l=load.d_l,
@@ -346,9 +369,9 @@ def scenario_metrics(
         gain_margin_db=gm,
         effort_nominal_db=nominal_effort_db(spec, design, omega),
         effort_loaded_db=float(db(effort_loaded)),
-        peak_ry_db=float(db(peak(resp["H_ry"], omega, dc["H_ry"], True)[0])),
-        peak_dy_db=float(db(peak(resp["H_dy"], omega, dc["H_dy"], True)[0])),
-        peak_ny_db=float(db(peak(resp["H_ny"], omega, dc["H_ny"], True)[0])),
+        peak_ry_db=float(db(sup("H_ry"))),
+        peak_dy_db=float(db(sup("H_dy"))),
+        peak_ny_db=float(db(sup("H_ny"))),
         objective=objective_value(weight, w_b, w_0),
         crossovers=cross,
         phase_crossovers=phase_cross,

@@ -43,6 +43,8 @@ __all__ = [
     "evaluate_factors",
     "build_factors",
     "response_function",
+    "array_factors",
+    "grid_responses",
     "MAP_FUNCTIONS",
     "frequency_response",
     "frequency_responses",
@@ -345,15 +347,41 @@ def response_function(
                 return np.full(w.shape, complex(fn(f1)))
             except ZeroDivisionError:  # a pole exactly there: numpy's inf/nan, as on any grid
                 pass
-        s = 1j * w
-
-        def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
-            return polyval(num, s) / polyval(den, s) + 0.0 * s
-
-        r = None if correction is None else correction.at(w, inertia)
-        return np.asarray(fn(evaluate_factors(polys, ratio, delay_factor(spec, s), r)), dtype=complex)
+        return np.asarray(fn(array_factors(spec, polys, w, load)), dtype=complex)
 
     return response
+
+
+def array_factors(spec: LoopSpec, polys: FactorPolynomials, omega: np.ndarray, load: Load | None) -> Factors:
+    """:class:`Factors` of ``polys`` as numpy arrays at the frequencies ``omega`` [rad/s].
+
+    The array evaluation of :func:`response_function`; ``load`` as there (it selects the
+    measured correction of its inertia, ``None``: the nominal loop).
+    """
+    w = np.asarray(omega, dtype=float)
+    s = 1j * w
+
+    def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
+        return polyval(num, s) / polyval(den, s) + 0.0 * s
+
+    correction = None if load is None else spec.correction
+    r = None if correction is None else correction.at(w, 0.0 if load is None else load.I_l)
+    return evaluate_factors(polys, ratio, delay_factor(spec, s), r)
+
+
+def grid_responses(spec: LoopSpec, names: Sequence[str], design: Design, omega: np.ndarray,
+                   load: Load | None = None) -> dict[str, np.ndarray]:
+    """Several maps on one grid ``omega`` [rad/s] from one evaluation of their factors.
+
+    Each value is what :func:`response_function` of that map returns for ``omega`` (to the bit):
+    the factors are the same for every map of one design and load, so they are evaluated once.
+    """
+    w = np.asarray(omega, dtype=float)
+    if w.size == 1:  # response_function's one-frequency arithmetic rounds differently
+        return {name: response_function(spec, name, design, load)(w) for name in names}
+    polys = factor_polynomials(spec, design.Kp, design.Kd, design.wc, load_pair(load))
+    f = array_factors(spec, polys, w, load)
+    return {name: np.asarray(map_formula(name)(f), dtype=complex) for name in names}
 
 
 def delay_factor(spec: LoopSpec, s: np.ndarray) -> np.ndarray | None:
