@@ -9,7 +9,6 @@ import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-import casadi as ca
 import numpy as np
 
 from ..errors import ValidationError
@@ -28,7 +27,7 @@ __all__ = ["BAND", "N_MOVABLE", "RELAX", "GUESS_TIMES", "chains", "StepGoal", "l
 
 #: the settling band: 2 % of the final value (reference step), 0.02 N m per N m (disturbance step)
 BAND = 0.02
-#: movable samples of each step goal per load
+#: movable samples per load of the band goals (settling time, disturbance recovery)
 N_MOVABLE = 3
 #: every row bound is moved inwards by this: IPOPT relaxes each bound by 1e-8 of the row
 #: (``bound_relax_factor``), more than the back-off of a small level (an overshoot of 0.05 % is
@@ -117,9 +116,6 @@ class StepGoal(Goal):
         title = f"{self.label} (limit {self.level:g} {self.unit}), unit {step} step"
         return (GoalView(f"goal_{self.key}", title, "time [s]", what, curves, limit, self.sense,
                          kind="time"),)
-
-    def _movable(self, b: RowBuilder, default: np.ndarray) -> ca.SX:
-        return b.sample(f"{self.key}:t", np.tile(default, (b.n_scenarios, 1)))
 
 
 #: |DC value| below which python-control's Richardson estimate stands for an exact 0

@@ -6,14 +6,10 @@ for the gridded initial guess (:class:`seaopt.goals.batch.GuessBatch`).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any
-
 import numpy as np
 
 from .model import Load
-from .poly import polyval
-from .responses import Factors, LoopSpec, build_factors, delay_factor, load_pair, map_formula
+from .responses import Factors, LoopSpec, array_factors, factor_polynomials, load_pair, map_formula
 
 __all__ = ["batch_factors", "batch_response"]
 
@@ -28,14 +24,9 @@ def batch_factors(spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray
     """
     params = [np.asarray(v, dtype=float) for v in (Kp, Kd, wc)]
     nd = max(v.ndim for v in params)
-    s = 1j * np.asarray(omega, dtype=float).reshape((1,) * nd + (-1,))
     col = [v.reshape(v.shape + (1,) * (nd - v.ndim + 1)) for v in params]
-
-    def ratio(num: Sequence[Any], den: Sequence[Any]) -> np.ndarray:
-        return polyval(num, s) / polyval(den, s) + 0.0 * s
-
-    corr = None if load is None or spec.correction is None else spec.correction.at(s.imag, load.I_l)
-    return build_factors(spec, ratio, col[0], col[1], col[2], load_pair(load), delay_factor(spec, s), corr)
+    polys = factor_polynomials(spec, col[0], col[1], col[2], load_pair(load))
+    return array_factors(spec, polys, np.asarray(omega, dtype=float).reshape((1,) * nd + (-1,)), load)
 
 
 def batch_response(

@@ -272,6 +272,7 @@ class Diagrams:
         self._open: OrderedDict[Hashable, OpenDiagram] = OrderedDict()
         # the last design's controller and closed loops: one design's checks close each diagram once
         self._design: tuple[LoopSpec, Design] | None = None
+        self._controller: ct.StateSpace | None = None
         self._closed: dict[Hashable, ct.StateSpace] = {}
 
     def __len__(self) -> int:
@@ -303,10 +304,9 @@ class Diagrams:
         The controller and the closed loops of the last design asked for are kept, so the
         checks of one design build its controller once and close each diagram once.
         """
-        if self._design != (spec, design):
-            self._design, self._closed = (spec, design), {"controller": controller_system(spec, design)}
+        if self._controller is None or self._design != (spec, design):
+            self._design, self._controller, self._closed = (spec, design), controller_system(spec, design), {}
         key = (kind, load, nominal)
         if key not in self._closed:
-            self._closed[key] = self.open(kind, spec, load, nominal).closed(
-                spec, design, self._closed["controller"])
+            self._closed[key] = self.open(kind, spec, load, nominal).closed(spec, design, self._controller)
         return self._closed[key]

@@ -355,8 +355,9 @@ def response_function(
 def array_factors(spec: LoopSpec, polys: FactorPolynomials, omega: np.ndarray, load: Load | None) -> Factors:
     """:class:`Factors` of ``polys`` as numpy arrays at the frequencies ``omega`` [rad/s].
 
-    The array evaluation of :func:`response_function`; ``load`` as there (it selects the
-    measured correction of its inertia, ``None``: the nominal loop).
+    The array evaluation of :func:`response_function` (and, with ``omega`` on the last of several
+    axes and polynomials of arrays of designs, of :func:`seaopt.loop.batch_responses.batch_factors`);
+    ``load`` as there (it selects the measured correction of its inertia, ``None``: the nominal loop).
     """
     w = np.asarray(omega, dtype=float)
     s = 1j * w

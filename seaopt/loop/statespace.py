@@ -147,6 +147,19 @@ def balance(
     return A * scale[None, :] / scale[:, None], B / scale[:, None], C * scale[None, :], D
 
 
+def _matrices(
+    sys: ct.StateSpace, channel: tuple[int | str, int | str] | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(A, B, C, D)`` of ``sys`` as float arrays, of the ``(output, input)`` channel alone if given."""
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
+    if channel is None:
+        return A, B, C, D
+    out, inp = channel
+    i = sys.output_labels.index(out) if isinstance(out, str) else out
+    j = sys.input_labels.index(inp) if isinstance(inp, str) else inp
+    return A, B[:, j : j + 1], C[i : i + 1], D[i : i + 1, j : j + 1]
+
+
 def state_space_response(
     sys: ct.StateSpace, s: np.ndarray, channel: tuple[int | str, int | str] | None = None
 ) -> np.ndarray:
@@ -177,12 +190,7 @@ def state_space_response(
     array([1. +0.j , 0.5-0.5j])
     """
     s = np.atleast_1d(np.asarray(s, dtype=complex))
-    A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
-    if channel is not None:
-        out, inp = channel
-        i = sys.output_labels.index(out) if isinstance(out, str) else out
-        j = sys.input_labels.index(inp) if isinstance(inp, str) else inp
-        B, C, D = B[:, j : j + 1], C[i : i + 1], D[i : i + 1, j : j + 1]
+    A, B, C, D = _matrices(sys, channel)
     n = A.shape[0]
     if n == 0:
         h = np.broadcast_to(D.astype(complex), (s.size, *D.shape)).copy()
@@ -206,12 +214,7 @@ def modal_response(
     Arguments and shapes as there.
     """
     s = np.atleast_1d(np.asarray(s, dtype=complex))
-    A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
-    if channel is not None:
-        out, inp = channel
-        i = sys.output_labels.index(out) if isinstance(out, str) else out
-        j = sys.input_labels.index(inp) if isinstance(inp, str) else inp
-        B, C, D = B[:, j : j + 1], C[i : i + 1], D[i : i + 1, j : j + 1]
+    A, B, C, D = _matrices(sys, channel)
     if A.shape[0] == 0:
         return state_space_response(sys, s, channel)
     lam, V = np.linalg.eig(A)
