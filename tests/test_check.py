@@ -121,10 +121,12 @@ def test_a_located_maximum_is_valued_by_f_not_by_locate():
         return 1.0 / np.abs((1j * w) ** 2 + 0.2j * w + 1.0)  # peak ~5.025 near 1 rad/s
 
     assert_allclose(refined_max(f, DENSE, locate=lambda w: 2.0 * f(w)), refined_max(f, DENSE), rtol=1e-12)
-    # a locate pointing at 100 rad/s gives f's largest value between that point's neighbours (its
-    # lower one, 1.2 % lower in frequency): a lower bound of the peak, which no certificate passes
+    # a locate pointing at 100 rad/s gives f's largest value between that point's neighbours (f
+    # falls there, so at the lower one, 0.58 % lower): a lower bound of the peak, which no
+    # certificate passes
+    at = int(np.argmin(np.abs(np.log(DENSE / 100.0))))
     away = refined_max(f, DENSE, locate=lambda w: -np.abs(np.log(w / 100.0)))
-    assert_allclose(away, f(np.array([100.0 / 1.0058]))[0], rtol=1e-3)
+    assert_allclose(away, f(DENSE[at - 1 : at])[0], rtol=1e-3)
 
 
 def _second_order(wn: float, zeta: float, d: float = 0.0):

@@ -202,10 +202,11 @@ def test_the_peak_sample_follows_the_peak(offset):
     f = ca.Function("f", [base], [chain.at(t)[0]])
     top, when = step_response(spec, "H_ry", d, load).peak()
     y = float(f(offset * when))
-    assert y <= top * (1.0 + 1e-12)  # a sample of y, wherever it lands
-    # measured: 1e-13 from 1 % off, 2e-10 from 3 %, 2.4e-8 from 5 %, 1e-6 from 20 %
+    assert y <= top * (1.0 + RTOL)  # a sample of y, wherever it lands (the chain is good to RTOL)
+    # measured: 1e-13 from 1 % off, 2e-10 from 3 %, 2.4e-8 from 5 %, 1e-6 from 20 % (Newton's own
+    # error, the same on any machine); within 1 % only the chain's rounding is left, pinned as RTOL
     gap = abs(offset - 1.0)
-    rtol = 1e-12 if gap <= 0.01 else 1e-9 if gap <= 0.03 else 3e-8 if gap <= 0.05 else 1e-5
+    rtol = RTOL if gap <= 0.01 else 1e-9 if gap <= 0.03 else 3e-8 if gap <= 0.05 else 1e-5
     assert_allclose(y, top, rtol=rtol)
 
 
