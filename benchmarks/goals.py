@@ -4,7 +4,9 @@ For every ``problems/paper*.toml`` without a parameter box (``benchmarks/robust.
 the problem is tuned twice with one :class:`seaopt.Tuner`: the first call builds the NLP (its
 build time is reported), the second re-solves the built NLP with the same parameters, so its
 times are what a user pays per design once the problem is built: IPOPT's share, and the whole
-``tune`` (gridded guess, IPOPT, exact check, python-control cross-check).
+``tune`` (gridded guess, IPOPT, exact check, python-control cross-check). A second table does the
+same for each step goal alone at one load, where it binds (:data:`STEP_CASES`, the generated goal
+tests' cases), for the step goals' target of a solve under 50 ms.
 Writes ``goals.json`` and ``goals.md`` to ``--out``. Not a timed test.
 
     python benchmarks/goals.py             # every paper*.toml, 3 warm repeats
@@ -14,6 +16,7 @@ Writes ``goals.json`` and ``goals.md`` to ``--out``. Not a timed test.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import statistics
 import sys
@@ -23,9 +26,21 @@ from typing import Any
 
 from _common import HERE, jsonable, machine, md_table
 
-from seaopt import Tuner, load_problem
+from seaopt import Load, Tuner, load_problem
 
 ROOT = HERE.parent
+
+#: each step goal alone on the paper problem at one load, at a level where it binds (the cases of
+#: tests/test_goals.py): ``(goal, load (I_l [kg m^2], d_l [N m s/rad]), levels)``
+STEP_CASES: tuple[tuple[str, tuple[float, float], dict[str, Any]], ...] = (
+    ("overshoot_max_pct", (1.5874, 0.0), {"overshoot_max_pct": 2.0}),
+    ("rise_time_max_s", (1.5874, 0.0), {"rise_time_max_s": 0.0049, "effort_max_db": None}),
+    ("settling_time_max_s", (1.5874, 0.0), {"settling_time_max_s": 0.02}),
+    ("iae_max", (0.04, 0.5), {"iae_max": 0.0061, "effort_max_db": None}),
+    ("disturbance_peak_max", (0.04, 0.0), {"disturbance_peak_max": 0.0372, "effort_max_db": None}),
+    ("disturbance_recovery_max_s", (0.04, 0.0),
+     {"disturbance_recovery_max_s": 0.00836, "effort_max_db": None}),
+)
 
 
 def _goals(problem: Any) -> str:
@@ -41,8 +56,21 @@ def goal_problems() -> list[Path]:
 
 
 def bench(path: Path, repeats: int) -> dict[str, Any]:
-    """One problem: a cold tune (with the build), then ``repeats`` warm ones."""
-    problem = load_problem(path)
+    """One problem file: a cold tune (with the build), then ``repeats`` warm ones."""
+    return bench_problem(load_problem(path), str(path.relative_to(ROOT)), repeats)
+
+
+def step_case(goal: str, load: tuple[float, float], levels: dict[str, Any]) -> Any:
+    """The paper problem at one load with ``levels`` (one of :data:`STEP_CASES`)."""
+    paper = load_problem(ROOT / "problems" / "paper.toml")
+    ld = Load(I_l=load[0], d_l=load[1])
+    return dataclasses.replace(paper, name=f"paper_{goal}", loads=(ld,),
+                               requirements=paper.requirements.replace(**levels),
+                               objective=dataclasses.replace(paper.objective, design_load=ld))
+
+
+def bench_problem(problem: Any, label: str, repeats: int) -> dict[str, Any]:
+    """A cold tune of ``problem`` (with the build), then ``repeats`` warm ones."""
     tuner = Tuner()
     t0 = time.perf_counter()
     first = tuner.tune(problem)
@@ -55,36 +83,49 @@ def bench(path: Path, repeats: int) -> dict[str, Any]:
         ipopt.append(again.solver.solve_s)
     d = again.design
     return {
-        "problem": problem.name, "file": str(path.relative_to(ROOT)), "goals": _goals(problem),
+        "problem": problem.name, "file": label, "goals": _goals(problem),
         "status": again.status, "objective": again.objective,
         "objective_kind": "worst soft goal" if problem.requirements.soft else "report eq. 14 [s/rad]",
         "binding": [b.key for b in again.binding], "design": {"Kp": d.Kp, "Kd": d.Kd, "wc": d.wc},
-        "build_s": first.solver.build_s, "cold_s": cold,
+        "build_s": first.solver.build_s, "cold_s": cold, "solves": again.solver.solves,
         "ipopt_ms": 1e3 * statistics.median(ipopt), "tune_ms": 1e3 * statistics.median(walls),
         "same_design": first.design == again.design,
     }
 
 
-def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
+def markdown(rows: list[dict[str, Any]], steps: list[dict[str, Any]], meta: dict[str, Any]) -> str:
     table = md_table(
         ["problem", "goals (hard; soft)", "status", "objective", "binding", "K_p", "K_d [s]", "w_c [rad/s]",
          "build [s]", "IPOPT [ms]", "verified design [ms]"],
         [[f"`{r['file']}`", r["goals"], r["status"], f"{r['objective']:.4g}", ", ".join(r["binding"]) or "-",
           f"{r['design']['Kp']:.4g}", f"{r['design']['Kd']:.4g}", f"{r['design']['wc']:.4g}",
           f"{r['build_s']:.2f}", f"{r['ipopt_ms']:.1f}", f"{r['tune_ms']:.0f}"] for r in rows])
-    return "\n".join([
+    parts = [
         "## The paper problem under each goal", "",
         "Each problem tuned once to build its NLP, then re-solved on the built NLP (median of "
         f"{meta['repeats']}): IPOPT's share, and a whole verified design (gridded guess, IPOPT, exact check, "
         "python-control cross-check). Objective: report eq. 14 [s/rad], or with soft goals the worst "
-        "normalised soft goal (<= 1: met).", "", table, "",
-        f"Machine: {meta['machine']['cpu']}, {meta['machine']['cores']} cores, load "
-        f"{meta['machine']['load_average'][0]:.2f}.", ""])
+        "normalised soft goal (<= 1: met).", "", table, ""]
+    if steps:
+        step_table = md_table(
+            ["step goal", "load", "status", "binding", "K_p", "w_c [rad/s]", "solves", "IPOPT [ms]",
+             "verified design [ms]"],
+            [[r["file"], r["load"], r["status"], ", ".join(r["binding"]) or "-", f"{r['design']['Kp']:.4g}",
+              f"{r['design']['wc']:.4g}", str(r["solves"]), f"{r['ipopt_ms']:.1f}", f"{r['tune_ms']:.0f}"]
+             for r in steps])
+        parts += ["## Each step goal alone at one load", "",
+                  "The paper problem at one load with one step goal at a level where it binds (the cases of "
+                  "`tests/test_goals.py`), measured as above; the step goals' target is a solve under 50 ms.",
+                  "", step_table, ""]
+    parts += [f"Machine: {meta['machine']['cpu']}, {meta['machine']['cores']} cores, load "
+              f"{meta['machine']['load_average'][0]:.2f}.", ""]
+    return "\n".join(parts)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="two problems, one repeat (the smoke test)")
+    parser.add_argument("--quick", action="store_true",
+                        help="two problems and one step goal, one repeat (the smoke test)")
     parser.add_argument("--repeats", type=int, default=3, help="warm re-solves per problem (default 3)")
     parser.add_argument("--out", type=Path, default=HERE / "results", help="output directory")
     parser.add_argument("files", nargs="*", type=Path, help="problem files (default problems/paper*.toml)")
@@ -98,11 +139,17 @@ def main(argv: list[str] | None = None) -> int:
     for path in files:
         print(f"{path.name} ...", file=sys.stderr, flush=True)
         rows.append(bench(path.resolve(), args.repeats))
+    steps = []
+    for goal, load, levels in (STEP_CASES[2:3] if args.quick else [] if args.files else STEP_CASES):
+        print(f"{goal} at one load ...", file=sys.stderr, flush=True)
+        row = bench_problem(step_case(goal, load, levels), f"`{goal}`", args.repeats)
+        steps.append({**row, "load": f"I_l = {load[0]:g}" + (f", d_l = {load[1]:g}" if load[1] else "")})
     meta = {"machine": machine(), "repeats": args.repeats}
     args.out.mkdir(parents=True, exist_ok=True)
-    data = jsonable({"machine": meta["machine"], "repeats": args.repeats, "problems": rows})
+    data = jsonable({"machine": meta["machine"], "repeats": args.repeats, "problems": rows,
+                     "step_goals": steps})
     (args.out / "goals.json").write_text(json.dumps(data, indent=1) + "\n")
-    text = markdown(rows, meta)
+    text = markdown(rows, steps, meta)
     (args.out / "goals.md").write_text(text)
     print(text)
     return 0

@@ -63,6 +63,8 @@ def test_quick_run(name, load, tmp_path, capsys):
     if name == "goals":
         assert [r["status"] for r in data["problems"]] == ["optimal", "optimal"]
         assert "disk_margin_min" in data["problems"][1]["binding"]
+        (step,) = data["step_goals"]
+        assert step["status"] == "optimal" and "settling_time_max_s" in step["binding"]
     if name == "robust":
         assert data["three_body"]["three_body"]["status"] == "optimal" and data["three_body"]["price"] > 0.0
         assert data["uncertain"]["status"] == "robust" and data["uncertain"]["met"] == 20

@@ -21,7 +21,7 @@ from seaopt.loop.model import Load
 from seaopt.loop.responses import dc_value, frequency_response
 from seaopt.problem import load_problem
 from seaopt.references import REPORT_DESIGN
-from seaopt.tuning.exchange import dip_bottom, refined
+from seaopt.tuning.exchange import dip_bottom, refined, restarted
 from seaopt.tuning.guess import grid_guess
 from seaopt.tuning.solve import Tuner, backed_off
 
@@ -145,3 +145,21 @@ def test_samples_are_checked_against_the_nlp(single):
     filled = nlp.full_samples(Samples({"objective:band": first * 0.5}))
     assert_allclose(filled["objective:band"], first * 0.5, rtol=0)
     assert math.isclose(float(filled["bandwidth_min:band"].max()), 1.0)
+
+
+def test_a_follower_restarts_from_the_entries_the_exchange_moved(paper_path):
+    """A variable that follows a sample restarts at the log of its moved entries; nothing else moves."""
+    base = load_problem(paper_path)
+    problem = dataclasses.replace(base, loads=(Load(I_l=0.04), Load(I_l=1.5874)),
+                                  requirements=base.requirements.replace(overshoot_max_pct=2.0))
+    nlp, _ = Tuner().nlp(problem)
+    at = nlp.builder.x_index("overshoot_max_pct:log_t")
+    x = np.linspace(-3.0, 3.0, nlp.builder.variables[-1].index.stop)
+    before = nlp.default_samples()
+    t = before["overshoot_max_pct:t"].copy()
+    t[1, 0] = 0.05
+    after = before.replace("overshoot_max_pct:t", t)
+    want = x.copy()
+    want[at.start + 1] = math.log(0.05)
+    assert_allclose(restarted(nlp, x, None, after), want, rtol=0, atol=0)
+    assert_allclose(restarted(nlp, x, after, after), x, rtol=0, atol=0)  # nothing moved: nothing restarts

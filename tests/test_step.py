@@ -21,7 +21,7 @@ from numpy.testing import assert_allclose
 from scipy.optimize import brentq
 
 from seaopt.errors import ValidationError
-from seaopt.goals.step import IAE, Overshoot
+from seaopt.goals.step import IAE, STATIONARY, Overshoot
 from seaopt.goals.step_control import ControlStep
 from seaopt.loop.controller import Design
 from seaopt.loop.model import Load
@@ -30,6 +30,7 @@ from seaopt.loop.step import TAIL, StepResponse, batch_step, step_polynomials, s
 from seaopt.loop.step_cx import StepChain, doubling_grid
 from seaopt.problem import load_problem
 from seaopt.references import PREVIOUS_DESIGN
+from seaopt.tuning.guess import grid_guess
 from seaopt.tuning.nlp import TuningNLP
 from seaopt.tuning.solve import Tuner
 
@@ -172,50 +173,107 @@ def test_parametric_time_is_differentiable():
             assert_allclose([value, slope], r.at(tt)[:2], rtol=1e-9, atol=1e-10)
 
 
-def test_chain_derivatives_are_the_responses():
-    """``derivatives(t)``: ``y`` and ``y'`` of the exact response, ``y''`` its slope's slope."""
+def test_chain_slope_is_the_impulse_response():
+    """``slope(t)``: ``y`` and ``y'`` of the exact response at a parametric time."""
     spec, load, d = PAPER.spec(), Load(I_l=0.04), DESIGNS[1]
     chain = StepChain(spec, "H_ry", d.Kp, d.Kd, d.wc, load.I_l, load.d_l, doubling_grid(1.0, 1e5))
     t = ca.SX.sym("t")
-    f = ca.Function("f", [t], list(chain.derivatives(t)))
+    f = ca.Function("f", [t], list(chain.slope(t)))
     r = step_response(spec, "H_ry", d, load)
     for at in (2.7e-3, 0.05):
-        y, d1, d2 = (float(v) for v in f(at))
-        h = 1e-6 * at
-        slope_of_slope = (r.at(at + h)[1] - r.at(at - h)[1]) / (2.0 * h)  # central difference, O(h^2)
-        assert_allclose([y, d1], r.at(at)[:2], rtol=1e-9, atol=1e-10)
-        assert_allclose(d2, slope_of_slope, rtol=1e-5)
+        assert_allclose([float(v) for v in f(at)], r.at(at)[:2], rtol=1e-9, atol=1e-10)
 
 
-@pytest.mark.parametrize("offset", [0.8, 0.95, 0.97, 0.99, 1.0, 1.01, 1.03, 1.05, 1.2])
-def test_the_peak_sample_follows_the_peak(offset):
-    """From a base near the exact peak time, the uphill steps land on the peak; a sample never exceeds it."""
-    from seaopt.goals.step import UPHILL_STEPS
-
-    spec, load, d = PAPER.spec(), Load(I_l=0.04), DESIGNS[1]
-    goal = Overshoot(5.0)
-    chain = StepChain(spec, "H_ry", d.Kp, d.Kd, d.wc, load.I_l, load.d_l, doubling_grid(1.0, 1e5))
-    base = ca.SX.sym("t0")
-    t = base
-    for _ in range(UPHILL_STEPS):
-        t = goal.uphill(chain, t, goal.level)
-    f = ca.Function("f", [base], [chain.at(t)[0]])
-    top, when = step_response(spec, "H_ry", d, load).peak()
-    y = float(f(offset * when))
-    assert y <= top * (1.0 + RTOL)  # a sample of y, wherever it lands (the chain is good to RTOL)
-    # measured: 1e-13 from 1 % off, 2e-10 from 3 %, 2.4e-8 from 5 %, 1e-6 from 20 % (Newton's own
-    # error, the same on any machine); within 1 % only the chain's rounding is left, pinned as RTOL
-    gap = abs(offset - 1.0)
-    rtol = RTOL if gap <= 0.01 else 1e-9 if gap <= 0.03 else 3e-8 if gap <= 0.05 else 1e-5
-    assert_allclose(y, top, rtol=rtol)
+def _first_solve(problem, log_t=None):
+    """The tuner's first solve of ``problem`` from its gridded guess (``log_t``: the peak time's start)."""
+    tuner = Tuner()
+    nlp, _ = tuner.nlp(problem)
+    x0 = tuner.start(nlp, problem, grid_guess(problem, tuner.kd_of(problem), (10, 10)).starts[0])
+    at = nlp.builder.x_index("overshoot_max_pct:log_t")
+    if log_t is not None:
+        x0[at] = log_t
+    return tuner, nlp, x0, at
 
 
-def test_a_step_goal_needs_one_exchange_on_the_paper():
-    """The peak sample follows the peak inside a solve: paper_step needs one exchange, not two."""
+def test_the_peak_time_ends_on_the_exact_peak():
+    """One solve of paper_step: the peak time sits on the exact maximum, its row on the exact overshoot."""
     problem = load_problem("problems/paper_step.toml")
-    result = Tuner().tune(problem)
+    tuner, nlp, x0, at = _first_solve(problem)
+    solved = tuner.solve_checked(nlp, problem, [x0])
+    assert len(solved.solves) == 1 and solved.evaluation.feasible
+    r = step_response(problem.spec(), "H_ry", solved.evaluation.design, problem.loads[0])
+    top, when = r.peak()
+    t_p = float(np.exp(solved.raw.x[at][0]))
+    # |y' t / y_f| <= STATIONARY (+ IPOPT's 1e-8 bound relaxation) at curvature b = y'' t^2 / y_f
+    h = 1e-4 * when
+    b = (r.at(when + h)[1] - r.at(when - h)[1]) / (2.0 * h) * when**2 / r.final
+    gap = (STATIONARY + 1e-8) / abs(b)  # measured: 7e-8 of a bound of 9e-7
+    assert abs(math.log(t_p / when)) <= gap
+    assert 0.0 <= (top - r.at(t_p)[0]) / r.final <= gap**2 * abs(b) / 2.0 + RTOL
+
+
+def test_paper_step_solves_once():
+    """The peak time follows the peak inside the solve: no exchange (before it: one, and two before that)."""
+    result = Tuner().tune(load_problem("problems/paper_step.toml"))
     assert result.status == "optimal"
-    assert result.solver.solves == 2  # the first solve, then one exchange (before the peak sample: 3)
+    assert result.solver.solves == 1
+
+
+def test_a_peak_time_off_the_peak_is_restarted_on_it():
+    """Started past the peak, the peak time holds a lower maximum; the exchange restarts it on the peak."""
+    problem = load_problem("problems/paper_step.toml")
+    tuner, nlp, x0, at = _first_solve(problem, log_t=math.log(0.5))
+    solved = tuner.solve_checked(nlp, problem, [x0])
+    first, last = solved.solves[0], solved.solves[-1]
+    design = Design(Kp=first.Kp, Kd=first.Kd, wc=first.wc)
+    when = step_response(problem.spec(), "H_ry", design, problem.loads[0]).peak()[1]
+    assert abs(math.log(float(np.exp(first.x[at][0])) / when)) > 0.5  # the first solve missed the peak
+    assert len(solved.solves) == 2 and solved.evaluation.feasible
+    assert_allclose(solved.samples["overshoot_max_pct:t"], [[when]], rtol=1e-12)
+    assert last.return_status == "Solve_Succeeded"
+    best = tuner.solve_checked(nlp, problem, [_first_solve(problem)[2]]).evaluation.design
+    assert_allclose([last.Kp, last.wc], [best.Kp, best.wc], rtol=1e-8)  # IPOPT's tolerance, two paths
+
+
+def test_the_settling_follower_ends_on_the_worst_excursion_after_the_level():
+    """The settling time binds at I_l = 1.5874: one solve, the follower on the exact extremum of ``e``."""
+    load = Load(I_l=1.5874)
+    problem = dataclasses.replace(PAPER, loads=(load,),
+                                  objective=dataclasses.replace(PAPER.objective, design_load=load),
+                                  requirements=PAPER.requirements.replace(settling_time_max_s=0.02))
+    tuner = Tuner()
+    nlp, _ = tuner.nlp(problem)
+    x0 = tuner.start(nlp, problem, grid_guess(problem, tuner.kd_of(problem)).starts[0])
+    solved = tuner.solve_checked(nlp, problem, [x0])
+    assert len(solved.solves) == 1 and solved.evaluation.feasible  # three exchanges before the follower
+    r = step_response(problem.spec(), "H_ry", solved.evaluation.design, load)
+    after = np.flatnonzero(r.t >= 0.02)
+    worst = after[np.argmax(np.abs(r.y[after] / r.final - 1.0))]
+    assert 0 < worst < r.t.size - 1  # an interior extremum of e, at the band's edge: the goal binds there
+    assert_allclose(abs(r.y[worst] / r.final - 1.0), 0.02, rtol=1e-6)
+    t_e = float(np.exp(solved.raw.x[nlp.builder.x_index("settling_time_max_s:log_t")][0]))
+    assert_allclose(t_e, r.t[worst], rtol=1e-6)  # measured 1e-9; the band allows ~1e-6 (as the peak's)
+
+
+@pytest.mark.parametrize(("load", "design", "expected"), [
+    # an underdamped loop: its overshoot peak
+    (Load(I_l=0.04), Design(Kp=4.62340354059874, Kd=0.023769370245264695, wc=452.3410830919885), "global"),
+    # a DOB near off: the first peak stays 3 % below y_f; the later maxima are 1e-10 ripples of the tail
+    (Load(I_l=10.0, d_l=0.5), Design(Kp=0.0, Kd=0.01575051502883764, wc=1.5), "first"),
+    # a monotone response: no interior maximum, the horizon
+    (Load(I_l=0.04), Design(Kp=2.2222222222222223, Kd=0.019966407513082284, wc=168.0), "horizon"),
+])
+def test_a_peak_time_starts_on_the_maximum_that_can_grow(load, design, expected):
+    r = step_response(PAPER.spec(), "H_ry", design, load)
+    y = r.y
+    interior = np.flatnonzero((y[1:-1] > y[:-2]) & (y[1:-1] >= y[2:])) + 1
+    want = {"global": r.peak()[1], "first": r.t[interior[0]] if interior.size else math.nan,
+            "horizon": r.t[-1]}[expected]
+    if expected == "first":
+        assert r.t[interior].size > 1 and np.max(y[interior[1:]]) > y[interior[0]]  # not the highest
+    if expected == "horizon":
+        assert not interior.size
+    assert Overshoot(1.0).peak_start(r) == want
 
 
 def test_batch_step_is_the_exact_response():

@@ -10,7 +10,7 @@ context, :class:`seaopt.goals.batch.GuessBatch`, and the python-control one,
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,6 +48,8 @@ class StartContext:
     soft: float = 1.0
     #: the same design on each plant variant (``scenarios`` there are the variant's)
     variants: tuple[StartContext, ...] = ()
+    #: the problem's levels by goal key (a start rule's reference, e.g. the settling time's)
+    levels: Mapping[str, float] = field(default_factory=dict)
 
 
 @dataclass
@@ -62,6 +64,8 @@ class Block:
     start: Callable[[StartContext], np.ndarray] | None = None
     default: np.ndarray | None = None
     upper: float = math.inf
+    #: a variable's sample block: when the exchange moves it, the variable restarts at its log
+    follows: str | None = None
 
 
 #: designs ``(K_p, K_d [s], w_c [rad/s])`` at which :meth:`RowBuilder.fixed_dc` compares DC values
@@ -142,15 +146,19 @@ class RowBuilder:
 
     # ------------------------------------------------------------------ registration
     def variable(self, name: str, n: int, lo: float, hi: float,
-                 start: Callable[[StartContext], np.ndarray]) -> ca.SX:
+                 start: Callable[[StartContext], np.ndarray], follows: str | None = None) -> ca.SX:
         """A block of ``n`` decision variables in ``[lo, hi]``, started by ``start``.
 
         A variant's ``start`` is given the variant's context (:attr:`StartContext.variants`).
+        ``follows``: a :meth:`sample` of ``n`` entries; a re-solve after an exchange that moved it
+        starts these variables at the log of its entries (e.g. a log time the exchange put on an
+        exact peak), instead of where the last solve left them.
         """
         x = ca.SX.sym(self.prefix + name, n)
         plant = self.plant
         begin = start if plant == 0 else (lambda s: start(s.variants[plant - 1]))
-        self.variables.append(Block(self.prefix + name, x, np.full(n, lo), np.full(n, hi), start=begin))
+        self.variables.append(Block(self.prefix + name, x, np.full(n, lo), np.full(n, hi), start=begin,
+                                    follows=None if follows is None else self.prefix + follows))
         return x
 
     def parameter(self, name: str, n: int | tuple[int, int]) -> ca.SX:

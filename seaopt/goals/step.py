@@ -12,29 +12,35 @@ NLP form, on :class:`seaopt.loop.step_cx.StepChain` (samples ``t_k`` of a doubli
 ``1 / (8 omega_max)`` to past ``8 / omega_min`` of the problem's grid, and parametric times), at
 every load, with ``e = y / y_f - 1``; every bound is moved inwards by :data:`seaopt.goals.step_base.RELAX`:
 
-- overshoot: ``e(t_k) <= OS / 100`` at every sample and at one sample that follows the peak: from a
-  movable base time per load (the exchange step puts it on the exact peak),
-  :data:`UPHILL_STEPS` safeguarded Newton steps on the excess (:meth:`_PeakGoal.uphill`) move it
-  to the nearest maximum of the current design, so the row holds the peak itself while the design
-  moves;
+- overshoot: ``e(t_k) <= OS / 100`` at every sample and at the peak itself. Per load a peak time
+  ``t_p`` is a decision variable (a *follower*) held on an extremum of the current design's ``y`` by
+  ``|y'(t_p) t_p / y_f| <= STATIONARY`` (the local reduction of semi-infinite programming), started
+  on the start design's highest lively maximum (:func:`lively_maximum`); the peak row then follows
+  the peak while IPOPT moves the design. Where the exact check finds a higher peak elsewhere, the
+  exchange step restarts ``t_p`` there (through the sample ``{key}:t`` it follows). Any ``t_p``
+  gives a valid row, since a sample of ``y`` never exceeds its maximum;
 - rise time: the crossing times as variables, ``y(t_10) = 0.1 y_f`` and ``y(t_90) = 0.9 y_f`` at those
   (decision-variable) times, ``y`` below each level on a band of ratios of its crossing time (so both
   are first crossings) and ``t_90 - t_10 <= level``;
 - settling time ``T_s``: ``(e(t_k) / 0.02)^2 <= 1`` at the samples ``t_k >= T_s`` (the rows before
-  it are freed at every solve, so ``T_s`` stays a parameter), at ``T_s`` and at three movable ratios
-  ``>= 1`` of it (put on the worst exact excursion after ``T_s``);
+  it are freed at every solve, so ``T_s`` stays a parameter), at ``T_s``, and at a follower
+  ``t_e >= T_s`` held on an extremum of ``e`` as the peak time is (started on the start design's
+  worst lively excursion after ``T_s``, restarted by the exchange on the worst exact one);
 - IAE: ``sum_k sigma_k (q(t_k) - q(t_{k-1})) <= level`` with ``q = int (y - 1)`` (exact) and signs
   ``sigma_k`` (parameters), plus split samples at parametric times ``z`` inside an interval, whose
   term becomes ``sigma_l (q(z) - q(t_{k-1})) + sigma_r (q(t_k) - q(z))``. For any signs a lower
   bound of the IAE, and exact once the signs are those of ``y - 1`` and the splits sit on its zeros;
   the exchange step sets them from the exact response (the splits on the zeros whose intervals lose
   most), and the bound's gradient there is the IAE's (``y - 1 = 0`` at the splits);
-- disturbance peak ``P``: ``(y(t_k) / P)^2 <= 1`` at every sample and at one following the peak of
-  ``|y|``, as for the overshoot;
+- disturbance peak ``P``: ``(y(t_k) / P)^2 <= 1`` at every sample and at a peak time held on an
+  extremum of ``y`` (``|y'(t_p) t_p / P| <= STATIONARY``), as for the overshoot;
 - disturbance recovery: as the settling time with ``(y / 0.02)^2 <= 1``.
 
 The samples cannot see between themselves; the exact check decides, and the exchange step moves
-the movable samples onto what it found (no rebuild).
+the movable samples and restarts the followers on what it found (no rebuild). A follower is a
+semi-infinite programming device with one weakness: an extremum can vanish while the design moves
+(it merges with its neighbour), and a follower then left on a slope makes IPOPT report local
+infeasibility; the tuner restarts from its other grid points as for any failed solve.
 """
 
 from __future__ import annotations
@@ -52,26 +58,46 @@ from ..loop.step_cx import StepChain
 from .base import Goal
 from .batch import GuessBatch
 from .context import ExchangeContext, RowBuilder, StartContext
-from .sampling import moved
-from .step_base import BAND, N_MOVABLE, RELAX, StepGoal, chains, first_crossings, last_exit
+from .step_base import BAND, RELAX, StepGoal, chains, first_crossings, last_exit
 from .step_control import ControlStep
 from .step_iae import IAE
 
-#: the most one uphill step of a peak goal's sample moves it: this fraction of its time
-UPHILL_REACH = 0.25
-#: uphill steps from the movable base to the sample that follows the peak: from 3 % away (an
-#: exchange's base, where the design moved little) three leave it within 1e-9 of the peak, from
-#: 5 % within 3e-8 (tests/test_step.py); farther off, the exchange moves the base again
-UPHILL_STEPS = 3
+#: the peak time's row: ``|y'(t_p) t_p| <= STATIONARY`` (over the size of ``y``), not ``= 0``. A flat tail
+#: (a monotone response, whose maximum is its final value) meets it anywhere, so such a load leaves
+#: ``t_p`` free instead of ill-conditioning the row; at a maximum of curvature ``b = y'' t^2`` (same
+#: units) the row's value misses the peak by at most ``STATIONARY^2 / (2 b)``
+STATIONARY = 1e-8
+#: a step response is in its tail once it stays within this fraction of its size of its final value
+LIVELY = 1e-6
 
-__all__ = ["UPHILL_REACH", "UPHILL_STEPS", "Overshoot", "RiseTime", "SettlingTime", "IAE", "DisturbancePeak",
-           "DisturbanceRecovery", "STEP_GOALS"]
+__all__ = ["STATIONARY", "LIVELY", "lively_maximum", "Overshoot", "RiseTime", "SettlingTime", "IAE",
+           "DisturbancePeak", "DisturbanceRecovery", "STEP_GOALS"]
+
+
+def lively_maximum(t: np.ndarray, v: np.ndarray, after: float = 0.0) -> float:
+    """The time [s] of the highest interior maximum of ``v`` at the knots ``t >= after`` before its tail.
+
+    The tail begins where ``v`` stays within :data:`LIVELY` of its size around its final value: its
+    ripples are rounding-sized and their maxima too flat to hold a follower, which could not follow
+    them once the design moves. Without such a maximum: ``t[-1]`` (the horizon, on the flat tail).
+    """
+    lively = np.flatnonzero(np.abs(v - v[-1]) > LIVELY * np.max(np.abs(v), initial=0.0))
+    end = int(lively[-1]) + 2 if lively.size else 0
+    k = np.arange(1, max(end - 1, 1))
+    k = k[(k < v.size - 1) & (t[k] >= after)]
+    inner = k[(v[k] > v[k - 1]) & (v[k] >= v[k + 1])]
+    return float(t[inner[np.argmax(v[inner])]]) if inner.size else float(t[-1])
+
+
+def _clipped_log(times: list[float], lo: float, hi: float, fallback: float) -> np.ndarray:
+    """``log`` of ``times`` clipped to ``[lo, hi]`` [s], ``fallback`` for a missing one."""
+    return np.log([min(max(t, lo), hi) if math.isfinite(t) and t > 0.0 else fallback for t in times])
 
 
 # ---------------------------------------------------------------------------------- peaks
 @dataclass(frozen=True)
 class _PeakGoal(StepGoal):
-    """Peak goals: rows on every sample and on movable samples the exchange puts on the exact peak."""
+    """Peak goals: rows on every sample and at a peak time held on a maximum (see the module docstring)."""
 
     def excess(self, y: Any, chain: StepChain, level: Any) -> Any:
         """Rows ``<= 0`` where the goal holds at the samples ``y``."""
@@ -84,44 +110,51 @@ class _PeakGoal(StepGoal):
     def metric(self, r: StepResponse | ControlStep) -> float:
         return self.peak(r)[0] if r.stable else math.nan
 
+    def slope_scale(self, chain: StepChain, level: Any) -> Any:
+        """What ``y' t`` is divided by in the stationarity row (the size of ``y`` at the peak)."""
+        raise NotImplementedError
+
     def rows(self, b: RowBuilder) -> None:
         level = b.level(self)
         grid = chains(b, self.map_name)[0].grid
-        middle = math.sqrt(grid.times[0] * grid.times[-1])  # until the exchange puts it on the peak
-        base = b.sample(f"{self.key}:t", np.full((b.n_scenarios, 1), middle))
+        lo, hi = float(grid.times[0]), float(grid.times[-1])
+        middle = math.sqrt(lo * hi)  # a stand-in until the exchange first restarts the peak times
+        b.sample(f"{self.key}:t", np.full((b.n_scenarios, 1), middle), upper=hi)
+        log_t = b.variable(f"{self.key}:log_t", b.n_scenarios, math.log(lo), math.log(hi),
+                           self._start(b.spec, lo, hi, middle), follows=f"{self.key}:t")
         for i, ch in enumerate(chains(b, self.map_name)):
             b.add(f"{self.key}[{i}]", self.excess(ch.y, ch, level), -math.inf, -RELAX)
-            t = base[i, 0]
-            for _ in range(UPHILL_STEPS):
-                t = self.uphill(ch, t, level)
-            b.add(f"{self.key}:peak[{i}]", self.excess(ch.at(t)[0], ch, level), -math.inf, -RELAX)
+            t = ca.exp(log_t[i])
+            y, slope = ch.slope(t)
+            stationary = slope * t / self.slope_scale(ch, level)
+            b.add(f"{self.key}:stationary[{i}]", stationary, -STATIONARY, STATIONARY)
+            b.add(f"{self.key}:peak[{i}]", self.excess(y, ch, level), -math.inf, -RELAX)
 
-    def uphill(self, ch: StepChain, t0: Any, level: Any) -> Any:
-        """One safeguarded Newton step from ``t0`` [s] towards the nearest maximum of the excess.
+    def _start(self, spec: Any, lo: float, hi: float, middle: float) -> Any:
+        """The start rule of the peak times: the log of :meth:`peak_start` of the start design, per load."""
+        def start(s: StartContext) -> np.ndarray:
+            responses = (self.response(spec, s.design, Load(I_l=m.I_l, d_l=m.d_l)) for m in s.scenarios)
+            times = [self.peak_start(r) if r.stable else math.nan for r in responses]
+            return _clipped_log(times, lo, hi, middle)
+        return start
 
-        With ``g(t)`` the excess at ``t`` (from the state at ``t0``: ``y' = (M xi)_0``,
-        ``y'' = (M^2 xi)_0``), the step ``g' / sqrt(g''^2 + (g' / t0)^2)`` is Newton's
-        ``-g' / g''`` at a maximum (``g'' < 0``, ``g'`` small), moves uphill elsewhere, is smooth in
-        the design and never exceeds ``t0``; ``tanh`` keeps it within :data:`UPHILL_REACH` of ``t0``.
-        Every sample of ``y`` is a valid row of a peak goal, wherever it lands.
+    def peak_start(self, r: StepResponse) -> float:
+        """Where a peak time starts [s]: :func:`lively_maximum` of :meth:`view_curve`.
+
+        The first peak of a design still far below ``y_f`` is the one that grows, not a later ripple
+        of its tail.
         """
-        y, d1, d2 = ch.derivatives(t0)
-        tau = ca.SX.sym("tau")
-        g = self.excess(y + d1 * tau + 0.5 * d2 * tau * tau, ch, level)
-        g1 = ca.substitute(ca.jacobian(g, tau), tau, 0.0)
-        g2 = ca.substitute(ca.hessian(g, tau)[0], tau, 0.0)
-        step = g1 / ca.sqrt(g2 * g2 + (g1 / t0) ** 2 + (1e-12 / (t0 * t0)) ** 2)
-        reach = UPHILL_REACH * t0
-        return t0 + reach * ca.tanh(step / reach)
+        return lively_maximum(r.t, self.view_curve(r))
 
     def exchange(self, x: ExchangeContext) -> None:
         if self.key not in x.violated:
             return
         t = np.array(x.samples[f"{self.key}:t"], dtype=float)
+        top = float(x.state[f"step:{self.map_name}"][0].grid.times[-1])  # the peak times' upper bound
         for i, load in enumerate(x.loads):
             r = self.response(x.spec, x.design, load)
             if self.metric(r) > self.level:
-                t[i] = self.peak(r)[1]
+                t[i] = min(max(self.peak(r)[1], 1e-300), top)
         x.move(f"{self.key}:t", t)
 
 
@@ -148,6 +181,9 @@ class Overshoot(_PeakGoal):
 
     def excess(self, y: Any, chain: StepChain, level: Any) -> Any:
         return y / chain.final - 1.0 - level / 100.0
+
+    def slope_scale(self, chain: StepChain, level: Any) -> Any:
+        return chain.final
 
     def envelope(self, t: np.ndarray) -> np.ndarray | None:
         return np.full(t.size, 1.0 + self.level / 100.0)
@@ -177,11 +213,14 @@ class DisturbancePeak(_PeakGoal):
     def excess(self, y: Any, chain: StepChain, level: Any) -> Any:
         return (y / (level + 1e-12)) ** 2 - 1.0  # one row per sample; IPOPT's 1e-8 is relative here
 
+    def slope_scale(self, chain: StepChain, level: Any) -> Any:
+        return level + 1e-12
+
 
 # ---------------------------------------------------------------------------------- settling
 @dataclass(frozen=True)
 class _BandGoal(StepGoal):
-    """Last exit from a band: rows on the samples after the level, at the level and at movable ratios."""
+    """Last exit from a band: rows on the samples after the level, at the level and at its worst excursion."""
 
     def offset(self, y: Any, chain: StepChain) -> Any:
         """``e`` whose band is ``|e| <= BAND``."""
@@ -199,15 +238,23 @@ class _BandGoal(StepGoal):
 
     def rows(self, b: RowBuilder) -> None:
         level = b.level(self)
-        ratios = b.sample(f"{self.key}:ratio", np.tile(np.linspace(1.25, 2.0, N_MOVABLE), (b.n_scenarios, 1)))
+        grid = chains(b, self.map_name)[0].grid
+        lo, hi = float(grid.times[0]), float(grid.times[-1])
+        b.sample(f"{self.key}:t", np.full((b.n_scenarios, 1), hi), upper=hi)
+        log_t = b.variable(f"{self.key}:log_t", b.n_scenarios, math.log(lo), math.log(hi),
+                           self._start(b.spec, lo, hi), follows=f"{self.key}:t")
         freed = []
         for i, ch in enumerate(chains(b, self.map_name)):
             e = self.offset(ch.y, ch)
             freed.append(b.add(f"{self.key}[{i}]", 1.0 - (e / BAND) ** 2, RELAX, math.inf))
-            at = ca.vertcat(self.offset(ch.at(level)[0], ch),
-                            *(self.offset(ch.at(level * ratios[i, j])[0], ch) for j in range(N_MOVABLE)))
+            t = ca.exp(log_t[i])
+            y, slope = ch.slope(t)
+            at = ca.vertcat(self.offset(ch.at(level)[0], ch), self.offset(y, ch))
             b.add(f"{self.key}:after[{i}]", 1.0 - (at / BAND) ** 2, RELAX, math.inf)
-        times = chains(b, self.map_name)[0].grid.times
+            e_slope = self.offset(slope, ch) - self.offset(0.0, ch)  # the offset is affine in y
+            b.add(f"{self.key}:stationary[{i}]", e_slope * t / BAND, -STATIONARY, STATIONARY)
+            b.add(f"{self.key}:order[{i}]", log_t[i] - ca.log(level), 0.0, math.inf)
+        times = grid.times
 
         def before_level(problem: Any, lbg: np.ndarray) -> None:
             free = np.where(times >= problem.requirements.get(self.key).level, RELAX, -math.inf)
@@ -216,20 +263,37 @@ class _BandGoal(StepGoal):
 
         b.on_rows(before_level)
 
+    def excursion(self, r: StepResponse) -> np.ndarray:
+        """``|y - centre| / band`` at the knots: what the goal bounds by 1 after its level."""
+        centre, band = self.centre_band(r)
+        return np.abs(r.y - centre) / band
+
+    def _start(self, spec: Any, lo: float, hi: float) -> Any:
+        """The start rule of the excursion times: the worst lively excursion after the level, per load."""
+        def start(s: StartContext) -> np.ndarray:
+            level = s.levels.get(self.key, self.level)
+            times = []
+            for m in s.scenarios:
+                r = self.response(spec, s.design, Load(I_l=m.I_l, d_l=m.d_l))
+                ok = r.stable and self.centre_band(r)[1] > 0.0
+                times.append(lively_maximum(r.t, self.excursion(r), level) if ok else math.nan)
+            return _clipped_log(times, lo, hi, hi)
+        return start
+
     def exchange(self, x: ExchangeContext) -> None:
         if self.key not in x.violated:
             return
-        ratios = np.array(x.samples[f"{self.key}:ratio"], dtype=float)
+        t = np.array(x.samples[f"{self.key}:t"], dtype=float)
+        top = float(x.state[f"step:{self.map_name}"][0].grid.times[-1])  # the excursion times' upper bound
         for i, load in enumerate(x.loads):
             r = self.response(x.spec, x.design, load)
             if not r.stable or not self.metric(r) > self.level:
                 continue
-            centre, _ = self.centre_band(r)
             after = np.flatnonzero(r.t >= self.level)
             if after.size:
-                worst = after[int(np.argmax(np.abs(r.y[after] - centre)))]
-                ratios[i] = moved(ratios[i], float(r.t[worst]) / self.level, math.inf)
-        x.move(f"{self.key}:ratio", ratios)
+                worst = after[int(np.argmax(self.excursion(r)[after]))]
+                t[i] = min(max(float(r.t[worst]), 1e-300), top)
+        x.move(f"{self.key}:t", t)
 
 
 @dataclass(frozen=True)

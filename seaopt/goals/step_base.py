@@ -23,12 +23,10 @@ from .control import ControlScenario
 from .step_control import ControlStep
 from .view import Curve, GoalView, load_label
 
-__all__ = ["BAND", "N_MOVABLE", "RELAX", "GUESS_TIMES", "chains", "StepGoal", "last_exit", "first_crossings"]
+__all__ = ["BAND", "RELAX", "GUESS_TIMES", "chains", "StepGoal", "last_exit", "first_crossings"]
 
 #: the settling band: 2 % of the final value (reference step), 0.02 N m per N m (disturbance step)
 BAND = 0.02
-#: movable samples per load of the band goals (settling time, disturbance recovery)
-N_MOVABLE = 3
 #: every row bound is moved inwards by this: IPOPT relaxes each bound by 1e-8 of the row
 #: (``bound_relax_factor``), more than the back-off of a small level (an overshoot of 0.05 % is
 #: backed off by 5e-10), so the rows are in units of ``y`` (or of the level) and shifted instead

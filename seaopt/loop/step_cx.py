@@ -169,11 +169,10 @@ class StepChain:
         v = self.state(t)
         return v[0] + self.direct, v[self.n]
 
-    def derivatives(self, t: Any) -> tuple[ca.SX, ca.SX, ca.SX]:
-        """``(y, y', y'')`` at a parametric time ``t > 0`` [s, 1/s, 1/s^2 per unit of y]."""
+    def slope(self, t: Any) -> tuple[ca.SX, ca.SX]:
+        """``(y, y')`` at a parametric time ``t > 0`` [s]: the step response and its slope [1/s]."""
         v = self.state(t)
-        mv = ca.mtimes(self.M, v)
-        return v[0] + self.direct, mv[0], ca.mtimes(self.M, mv)[0]
+        return v[0] + self.direct, ca.mtimes(self.M[0, :], v)
 
     def state(self, t: Any) -> ca.SX:
         """The augmented state ``xi(t)`` at a parametric time ``t`` [s] (see the module docstring)."""

@@ -29,7 +29,7 @@ from ..loop.responses import LoopSpec
 from ..problem import TuningProblem
 from .nlp import RawSolve, TuningNLP
 
-__all__ = ["refined", "CROSSING_RTOL"]
+__all__ = ["refined", "restarted", "CROSSING_RTOL"]
 
 #: the NLP's first crossing counts as the exact one within this relative tolerance
 CROSSING_RTOL = 1e-6
@@ -76,6 +76,24 @@ def refined(
         samples = _plant_exchange(nlp, problem, ev, samples, i, spec, plant.scenarios)
     same = all(np.array_equal(samples[name], current[name]) for name in current.values)
     return None if same else samples
+
+
+def restarted(nlp: TuningNLP, x: np.ndarray, before: Samples | None, after: Samples) -> np.ndarray:
+    """``x`` with every variable that follows a sample the exchange moved restarted at its log.
+
+    A variable registered with ``follows`` (:meth:`seaopt.goals.context.RowBuilder.variable`) is
+    put at the log of the entries of its sample that differ between ``before`` (``None``: the
+    defaults) and ``after``; its other entries, and every other variable, stay where ``x`` has them.
+    """
+    old = nlp.full_samples(before)
+    x = np.array(x, dtype=float)
+    for blk in nlp.builder.variables:
+        if blk.follows is None:
+            continue
+        new = np.asarray(after[blk.follows], dtype=float).ravel(order="F")
+        changed = new != np.asarray(old[blk.follows], dtype=float).ravel(order="F")
+        x[blk.index] = np.where(changed, np.log(np.where(changed, new, 1.0)), x[blk.index])
+    return x
 
 
 def _plant_exchange(nlp: TuningNLP, problem: TuningProblem, ev: Evaluation, samples: Samples, plant: int,

@@ -27,7 +27,7 @@ from ..loop.damping import DampingFit, kd_for_damping
 from ..loop.metrics import scenario_metrics
 from ..problem import Grid, TuningProblem
 from ..problem.budgets import TIME_LIMIT, TIME_LIMIT_DEFAULT
-from .exchange import refined
+from .exchange import refined, restarted
 from .guess import GridPoint, grid_guess, warm_guess
 from .nlp import Mode, NLPStructure, RawSolve, TuningNLP
 from .result import SolverInfo, TuneResult, result_of
@@ -186,8 +186,10 @@ class Tuner:
                          for vs in problem.variant_specs())
         point = design_point(problem, d, scenarios)
         soft = soft_start(problem, d, scenarios, variants)
+        levels = {g.key: g.level for g in problem.requirements if g.numeric}
         return nlp.start(StartContext(d, scenarios, point, soft,
-                                      tuple(StartContext(d, v, point, soft) for v in variants)))
+                                      tuple(StartContext(d, v, point, soft, levels=levels) for v in variants),
+                                      levels=levels))
 
     def solve_checked(
         self, nlp: TuningNLP, problem: TuningProblem, starts: list[np.ndarray], *, max_exchanges: int = 4,
@@ -214,7 +216,7 @@ class Tuner:
             moved = refined(nlp, problem, raw, ev, samples) if solved else None
             if moved is None or time.perf_counter() >= deadline:
                 break
-            samples, starts = moved, [raw.x]
+            samples, starts = moved, [restarted(nlp, raw.x, samples, moved)]
         return CheckedSolve(raw=raw, evaluation=ev, solves=tuple(solves), samples=samples,
                             exchanges=exchanges)
 
