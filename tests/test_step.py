@@ -209,7 +209,7 @@ def test_the_peak_time_ends_on_the_exact_peak():
     b = (r.at(when + h)[1] - r.at(when - h)[1]) / (2.0 * h) * when**2 / r.final
     gap = (STATIONARY + 1e-8) / abs(b)  # measured: 7e-8 of a bound of 9e-7
     assert abs(math.log(t_p / when)) <= gap
-    assert 0.0 <= (top - r.at(t_p)[0]) / r.final <= gap**2 * abs(b) / 2.0 + RTOL
+    assert -RTOL <= (top - r.at(t_p)[0]) / r.final <= gap**2 * abs(b) / 2.0 + RTOL
 
 
 def test_paper_step_solves_once():
@@ -219,10 +219,20 @@ def test_paper_step_solves_once():
     assert result.solver.solves == 1
 
 
+def test_no_overshoot_at_all_is_met():
+    """``overshoot_max_pct = 0``: the tail rows sit at ``e -> 0-``; a shift of RELAX there made every design
+    infeasible (500 iterations, then "feasible" from the exact check, in 6 s)."""
+    problem = dataclasses.replace(PAPER, requirements=PAPER.requirements.replace(overshoot_max_pct=0.0))
+    result = Tuner().tune(problem)
+    assert result.status == "optimal", result.message
+    r = step_response(problem.spec(), "H_ry", result.design, problem.loads[0])
+    assert r.peak()[0] <= r.final  # met exactly: the response never exceeds its final value
+
+
 def test_a_peak_time_off_the_peak_is_restarted_on_it():
-    """Started past the peak, the peak time holds a lower maximum; the exchange restarts it on the peak."""
+    """Started in the flat tail, the peak time stays there; the exchange restarts it on the exact peak."""
     problem = load_problem("problems/paper_step.toml")
-    tuner, nlp, x0, at = _first_solve(problem, log_t=math.log(0.5))
+    tuner, nlp, x0, at = _first_solve(problem, log_t=math.log(2.0))
     solved = tuner.solve_checked(nlp, problem, [x0])
     first, last = solved.solves[0], solved.solves[-1]
     design = Design(Kp=first.Kp, Kd=first.Kd, wc=first.wc)

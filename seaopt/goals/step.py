@@ -10,7 +10,8 @@ refuses them).
 
 NLP form, on :class:`seaopt.loop.step_cx.StepChain` (samples ``t_k`` of a doubling grid from
 ``1 / (8 omega_max)`` to past ``8 / omega_min`` of the problem's grid, and parametric times), at
-every load, with ``e = y / y_f - 1``; every bound is moved inwards by :data:`seaopt.goals.step_base.RELAX`:
+every load, with ``e = y / y_f - 1``; every bound is moved inwards by :data:`seaopt.goals.step_base.RELAX`
+(the overshoot's by at most half its level, so that no overshoot at all can be met):
 
 - overshoot: ``e(t_k) <= OS / 100`` at every sample and at the peak itself. Per load a peak time
   ``t_p`` is a decision variable (a *follower*) held on an extremum of the current design's ``y`` by
@@ -114,6 +115,10 @@ class _PeakGoal(StepGoal):
         """What ``y' t`` is divided by in the stationarity row (the size of ``y`` at the peak)."""
         raise NotImplementedError
 
+    def shift(self, level: Any) -> Any:
+        """How far inside its bound every row is moved: :data:`~seaopt.goals.step_base.RELAX`."""
+        return RELAX
+
     def rows(self, b: RowBuilder) -> None:
         level = b.level(self)
         grid = chains(b, self.map_name)[0].grid
@@ -123,12 +128,13 @@ class _PeakGoal(StepGoal):
         log_t = b.variable(f"{self.key}:log_t", b.n_scenarios, math.log(lo), math.log(hi),
                            self._start(b.spec, lo, hi, middle), follows=f"{self.key}:t")
         for i, ch in enumerate(chains(b, self.map_name)):
-            b.add(f"{self.key}[{i}]", self.excess(ch.y, ch, level), -math.inf, -RELAX)
+            shift = self.shift(level)
+            b.add(f"{self.key}[{i}]", self.excess(ch.y, ch, level) + shift, -math.inf, 0.0)
             t = ca.exp(log_t[i])
             y, slope = ch.slope(t)
             stationary = slope * t / self.slope_scale(ch, level)
             b.add(f"{self.key}:stationary[{i}]", stationary, -STATIONARY, STATIONARY)
-            b.add(f"{self.key}:peak[{i}]", self.excess(y, ch, level), -math.inf, -RELAX)
+            b.add(f"{self.key}:peak[{i}]", self.excess(y, ch, level) + shift, -math.inf, 0.0)
 
     def _start(self, spec: Any, lo: float, hi: float, middle: float) -> Any:
         """The start rule of the peak times: the log of :meth:`peak_start` of the start design, per load."""
@@ -184,6 +190,11 @@ class Overshoot(_PeakGoal):
 
     def slope_scale(self, chain: StepChain, level: Any) -> Any:
         return chain.final
+
+    def shift(self, level: Any) -> Any:
+        # RELAX, or half the level when that is smaller: a level of 0 (no overshoot at all) is met by
+        # a response that settles from below, whose tail rows sit at e -> 0-, never at -RELAX
+        return ca.fmin(RELAX, level / 200.0)
 
     def envelope(self, t: np.ndarray) -> np.ndarray | None:
         return np.full(t.size, 1.0 + self.level / 100.0)
