@@ -68,6 +68,7 @@ class ControlStep:
     def __init__(self, sys: ct.StateSpace, out: str, inp: str, final: float, origin: int = 1) -> None:
         import control as ct
 
+        self._knots: tuple[np.ndarray, np.ndarray] | None = None
         i, j = sys.output_labels.index(out), sys.input_labels.index(inp)
         A, B = np.asarray(sys.A, float), np.asarray(sys.B, float)[:, j]
         C, D = np.asarray(sys.C, float)[i], float(np.asarray(sys.D, float)[i, j])
@@ -103,7 +104,15 @@ class ControlStep:
         self.q = X[:, n]
 
     def knots(self) -> tuple[np.ndarray, np.ndarray]:
-        """Samples and the interpolant's stationary points (times [s], values), in time order."""
+        """Samples and the interpolant's stationary points (times [s], values), in time order.
+
+        Computed once: every step goal of the scenario reads the same knots.
+        """
+        if self._knots is None:
+            self._knots = self._stationary_points()
+        return self._knots
+
+    def _stationary_points(self) -> tuple[np.ndarray, np.ndarray]:
         h = np.diff(self.t)
         t, y = list(self.t), list(self.y)
         for k in np.flatnonzero(self.dy[:-1] * self.dy[1:] < 0.0):
