@@ -21,7 +21,8 @@ from numpy.testing import assert_allclose
 from scipy.optimize import brentq
 
 from seaopt.errors import ValidationError
-from seaopt.goals.step import IAE, STATIONARY, Overshoot
+from seaopt.goals.step import IAE, Overshoot
+from seaopt.goals.step_base import STATIONARY, lively_maximum
 from seaopt.goals.step_control import ControlStep
 from seaopt.loop.controller import Design
 from seaopt.loop.model import Load
@@ -263,6 +264,14 @@ def test_the_settling_follower_ends_on_the_worst_excursion_after_the_level():
     assert_allclose(abs(r.y[worst] / r.final - 1.0), 0.02, rtol=1e-6)
     t_e = float(np.exp(solved.raw.x[nlp.builder.x_index("settling_time_max_s:log_t")][0]))
     assert_allclose(t_e, r.t[worst], rtol=1e-6)  # measured 1e-9; the band allows ~1e-6 (as the peak's)
+
+
+@pytest.mark.parametrize(("after", "expected"), [(0.0, 1.0), (1.5, 3.0), (3.5, 10.0)])
+def test_lively_maximum_skips_earlier_maxima_and_the_tail(after, expected):
+    """Maxima at t = 1 (0.5) and 3 (0.3), a 1e-9 ripple at 7 (the tail): the highest one after ``after``."""
+    t = np.linspace(0.0, 10.0, 10001)
+    v = 0.5 * np.exp(-(t - 1.0) ** 2 * 8) + 0.3 * np.exp(-(t - 3.0) ** 2 * 8) + 1e-9 * np.exp(-(t - 7.0) ** 2)
+    assert lively_maximum(t, v, after) == pytest.approx(expected, abs=1e-3)
 
 
 @pytest.mark.parametrize(("load", "design", "expected"), [

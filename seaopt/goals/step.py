@@ -16,10 +16,10 @@ every load, with ``e = y / y_f - 1``; every bound is moved inwards by :data:`sea
 - overshoot: ``e(t_k) <= OS / 100`` at every sample and at the peak itself. Per load a peak time
   ``t_p`` is a decision variable (a *follower*) held on an extremum of the current design's ``y`` by
   ``|y'(t_p) t_p / y_f| <= STATIONARY`` (the local reduction of semi-infinite programming), started
-  on the start design's highest lively maximum (:func:`lively_maximum`); the peak row then follows
-  the peak while IPOPT moves the design. Where the exact check finds a higher peak elsewhere, the
-  exchange step restarts ``t_p`` there (through the sample ``{key}:t`` it follows). Any ``t_p``
-  gives a valid row, since a sample of ``y`` never exceeds its maximum;
+  on the start design's highest lively maximum (:func:`~seaopt.goals.step_base.lively_maximum`);
+  the peak row then follows the peak while IPOPT moves the design. Where the exact check finds a
+  higher peak elsewhere, the exchange step restarts ``t_p`` there (through the sample ``{key}:t``
+  it follows). Any ``t_p`` gives a valid row, since a sample of ``y`` never exceeds its maximum;
 - rise time: the crossing times as variables, ``y(t_10) = 0.1 y_f`` and ``y(t_90) = 0.9 y_f`` at those
   (decision-variable) times, ``y`` below each level on a band of ratios of its crossing time (so both
   are first crossings) and ``t_90 - t_10 <= level``;
@@ -59,40 +59,23 @@ from ..loop.step_cx import StepChain
 from .base import Goal
 from .batch import GuessBatch
 from .context import ExchangeContext, RowBuilder, StartContext
-from .step_base import BAND, RELAX, StepGoal, chains, first_crossings, last_exit
+from .step_base import (
+    BAND,
+    RELAX,
+    STATIONARY,
+    StepGoal,
+    chains,
+    clipped_log,
+    first_crossings,
+    last_exit,
+    lively_maximum,
+)
 from .step_control import ControlStep
 from .step_iae import IAE
 
-#: the peak time's row: ``|y'(t_p) t_p| <= STATIONARY`` (over the size of ``y``), not ``= 0``. A flat tail
-#: (a monotone response, whose maximum is its final value) meets it anywhere, so such a load leaves
-#: ``t_p`` free instead of ill-conditioning the row; at a maximum of curvature ``b = y'' t^2`` (same
-#: units) the row's value misses the peak by at most ``STATIONARY^2 / (2 b)``
-STATIONARY = 1e-8
-#: a step response is in its tail once it stays within this fraction of its size of its final value
-LIVELY = 1e-6
+__all__ = ["Overshoot", "RiseTime", "SettlingTime", "IAE", "DisturbancePeak", "DisturbanceRecovery",
+           "STEP_GOALS"]
 
-__all__ = ["STATIONARY", "LIVELY", "lively_maximum", "Overshoot", "RiseTime", "SettlingTime", "IAE",
-           "DisturbancePeak", "DisturbanceRecovery", "STEP_GOALS"]
-
-
-def lively_maximum(t: np.ndarray, v: np.ndarray, after: float = 0.0) -> float:
-    """The time [s] of the highest interior maximum of ``v`` at the knots ``t >= after`` before its tail.
-
-    The tail begins where ``v`` stays within :data:`LIVELY` of its size around its final value: its
-    ripples are rounding-sized and their maxima too flat to hold a follower, which could not follow
-    them once the design moves. Without such a maximum: ``t[-1]`` (the horizon, on the flat tail).
-    """
-    lively = np.flatnonzero(np.abs(v - v[-1]) > LIVELY * np.max(np.abs(v), initial=0.0))
-    end = int(lively[-1]) + 2 if lively.size else 0
-    k = np.arange(1, max(end - 1, 1))
-    k = k[(k < v.size - 1) & (t[k] >= after)]
-    inner = k[(v[k] > v[k - 1]) & (v[k] >= v[k + 1])]
-    return float(t[inner[np.argmax(v[inner])]]) if inner.size else float(t[-1])
-
-
-def _clipped_log(times: list[float], lo: float, hi: float, fallback: float) -> np.ndarray:
-    """``log`` of ``times`` clipped to ``[lo, hi]`` [s], ``fallback`` for a missing one."""
-    return np.log([min(max(t, lo), hi) if math.isfinite(t) and t > 0.0 else fallback for t in times])
 
 
 # ---------------------------------------------------------------------------------- peaks
@@ -141,11 +124,11 @@ class _PeakGoal(StepGoal):
         def start(s: StartContext) -> np.ndarray:
             responses = (self.response(spec, s.design, Load(I_l=m.I_l, d_l=m.d_l)) for m in s.scenarios)
             times = [self.peak_start(r) if r.stable else math.nan for r in responses]
-            return _clipped_log(times, lo, hi, middle)
+            return clipped_log(times, lo, hi, middle)
         return start
 
     def peak_start(self, r: StepResponse) -> float:
-        """Where a peak time starts [s]: :func:`lively_maximum` of :meth:`view_curve`.
+        """Where a peak time starts [s]: :func:`~seaopt.goals.step_base.lively_maximum` of :meth:`view_curve`.
 
         The first peak of a design still far below ``y_f`` is the one that grows, not a later ripple
         of its tail.
@@ -288,7 +271,7 @@ class _BandGoal(StepGoal):
                 r = self.response(spec, s.design, Load(I_l=m.I_l, d_l=m.d_l))
                 ok = r.stable and self.centre_band(r)[1] > 0.0
                 times.append(lively_maximum(r.t, self.excursion(r), level) if ok else math.nan)
-            return _clipped_log(times, lo, hi, hi)
+            return clipped_log(times, lo, hi, hi)
         return start
 
     def exchange(self, x: ExchangeContext) -> None:

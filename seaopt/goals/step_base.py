@@ -23,7 +23,8 @@ from .control import ControlScenario
 from .step_control import ControlStep
 from .view import Curve, GoalView, load_label
 
-__all__ = ["BAND", "RELAX", "GUESS_TIMES", "chains", "StepGoal", "last_exit", "first_crossings"]
+__all__ = ["BAND", "RELAX", "STATIONARY", "LIVELY", "lively_maximum", "clipped_log", "GUESS_TIMES", "chains",
+           "StepGoal", "last_exit", "first_crossings"]
 
 #: the settling band: 2 % of the final value (reference step), 0.02 N m per N m (disturbance step)
 BAND = 0.02
@@ -31,6 +32,14 @@ BAND = 0.02
 #: (``bound_relax_factor``), more than the back-off of a small level (an overshoot of 0.05 % is
 #: backed off by 5e-10), so the rows are in units of ``y`` (or of the level) and shifted instead
 RELAX = 2e-8
+#: a follower's row: ``|y'(t) t| <= STATIONARY`` (over the size of ``y``), not ``= 0``. A flat tail
+#: (a monotone response, whose maximum is its final value) meets it anywhere, so such a load leaves
+#: ``t`` free instead of ill-conditioning the row; at a maximum of curvature ``b = y'' t^2`` (same
+#: units) the row's value misses the peak by at most ``STATIONARY^2 / (2 b)``
+STATIONARY = 1e-8
+#: a step response is in its tail once it stays within this fraction of its size of its final value
+LIVELY = 1e-6
+
 #: the gridded guess's time grid [s]: 0, then log-spaced (enough to rank designs)
 GUESS_TIMES = np.concatenate([[0.0], np.geomspace(1e-6, 1e3, 900)])
 _INPUT = {"H_ry": "r", "H_dy": "d"}
@@ -140,3 +149,23 @@ def first_crossings(y: np.ndarray, level: np.ndarray) -> np.ndarray:
     with np.errstate(all="ignore"):
         t = GUESS_TIMES[k - 1] + (GUESS_TIMES[k] - GUESS_TIMES[k - 1]) * (level - y0) / (y1 - y0)
     return np.where(ok, t, math.nan)
+
+
+def lively_maximum(t: np.ndarray, v: np.ndarray, after: float = 0.0) -> float:
+    """The time [s] of the highest interior maximum of ``v`` at the knots ``t >= after`` before its tail.
+
+    The tail begins where ``v`` stays within :data:`LIVELY` of its size around its final value: its
+    ripples are rounding-sized and their maxima too flat to hold a follower, which could not follow
+    them once the design moves. Without such a maximum: ``t[-1]`` (the horizon, on the flat tail).
+    """
+    lively = np.flatnonzero(np.abs(v - v[-1]) > LIVELY * np.max(np.abs(v), initial=0.0))
+    end = int(lively[-1]) + 2 if lively.size else 0
+    k = np.arange(1, max(end - 1, 1))
+    k = k[(k < v.size - 1) & (t[k] >= after)]
+    inner = k[(v[k] > v[k - 1]) & (v[k] >= v[k + 1])]
+    return float(t[inner[np.argmax(v[inner])]]) if inner.size else float(t[-1])
+
+
+def clipped_log(times: list[float], lo: float, hi: float, fallback: float) -> np.ndarray:
+    """``log`` of ``times`` clipped to ``[lo, hi]`` [s], ``fallback`` for a missing one."""
+    return np.log([min(max(t, lo), hi) if math.isfinite(t) and t > 0.0 else fallback for t in times])

@@ -196,9 +196,8 @@ class TuningNLP:
             # same optima on the whole catalogue; in mode "free" it stopped at a worse KKT point
             # of the paper problem (objective 0.03032 vs 0.02999), so that mode stays monotone
             "ipopt.mu_strategy": "adaptive" if mode == "rule" else "monotone",
-            # MUMPS orders the KKT matrix by AMD instead of its automatic choice: IPOPT's own work per
-            # iteration falls by a quarter to a third (paper_step 20 -> 14 ms, paper_sensitivity
-            # 111 -> 87 ms per tune), the iterations and designs the same (benchmarks/results/goals.md)
+            # AMD, not MUMPS's automatic ordering: IPOPT's own work a quarter to a third less on the
+            # larger NLPs (paper_step 20 -> 14 ms per tune), the same iterations and designs
             "ipopt.mumps_pivot_order": 0,
             **{k if k.startswith("ipopt.") else f"ipopt.{k}": v for k, v in ipopt_options.items()},
         }
