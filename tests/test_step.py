@@ -263,7 +263,11 @@ def test_the_settling_follower_ends_on_the_worst_excursion_after_the_level():
     assert 0 < worst < r.t.size - 1  # an interior extremum of e, at the band's edge: the goal binds there
     assert_allclose(abs(r.y[worst] / r.final - 1.0), 0.02, rtol=1e-6)
     t_e = float(np.exp(solved.raw.x[nlp.builder.x_index("settling_time_max_s:log_t")][0]))
-    assert_allclose(t_e, r.t[worst], rtol=1e-6)  # measured 1e-9; the band allows ~1e-6 (as the peak's)
+    # |e' t| <= (STATIONARY + IPOPT's 1e-8 relaxation) BAND at curvature b = e'' t^2, as for the peak
+    when = float(r.t[worst])
+    h = 1e-4 * when
+    b = (r.at(when + h)[1] - r.at(when - h)[1]) / (2.0 * h) * when**2 / r.final
+    assert abs(math.log(t_e / when)) <= (STATIONARY + 1e-8) * 0.02 / abs(b)  # 1.2e-9; measured 1.5e-11
 
 
 @pytest.mark.parametrize(("after", "expected"), [(0.0, 1.0), (1.5, 3.0), (3.5, 10.0)])

@@ -65,7 +65,6 @@ from .step_base import (
     STATIONARY,
     StepGoal,
     chains,
-    clipped_log,
     first_crossings,
     last_exit,
     lively_maximum,
@@ -104,28 +103,17 @@ class _PeakGoal(StepGoal):
 
     def rows(self, b: RowBuilder) -> None:
         level = b.level(self)
-        grid = chains(b, self.map_name)[0].grid
-        lo, hi = float(grid.times[0]), float(grid.times[-1])
-        middle = math.sqrt(lo * hi)  # a stand-in until the exchange first restarts the peak times
-        b.sample(f"{self.key}:t", np.full((b.n_scenarios, 1), middle), upper=hi)
-        log_t = b.variable(f"{self.key}:log_t", b.n_scenarios, math.log(lo), math.log(hi),
-                           self._start(b.spec, lo, hi, middle), follows=f"{self.key}:t")
+        times = chains(b, self.map_name)[0].grid.times
+        middle = math.sqrt(float(times[0]) * float(times[-1]))  # until the exchange first restarts them
+        log_t = self.follower(b, lambda r, s: self.peak_start(r), middle)
+        shift = self.shift(level)
         for i, ch in enumerate(chains(b, self.map_name)):
-            shift = self.shift(level)
             b.add(f"{self.key}[{i}]", self.excess(ch.y, ch, level) + shift, -math.inf, 0.0)
             t = ca.exp(log_t[i])
             y, slope = ch.slope(t)
             stationary = slope * t / self.slope_scale(ch, level)
             b.add(f"{self.key}:stationary[{i}]", stationary, -STATIONARY, STATIONARY)
             b.add(f"{self.key}:peak[{i}]", self.excess(y, ch, level) + shift, -math.inf, 0.0)
-
-    def _start(self, spec: Any, lo: float, hi: float, middle: float) -> Any:
-        """The start rule of the peak times: the log of :meth:`peak_start` of the start design, per load."""
-        def start(s: StartContext) -> np.ndarray:
-            responses = (self.response(spec, s.design, Load(I_l=m.I_l, d_l=m.d_l)) for m in s.scenarios)
-            times = [self.peak_start(r) if r.stable else math.nan for r in responses]
-            return clipped_log(times, lo, hi, middle)
-        return start
 
     def peak_start(self, r: StepResponse) -> float:
         """Where a peak time starts [s]: :func:`~seaopt.goals.step_base.lively_maximum` of :meth:`view_curve`.
@@ -136,15 +124,7 @@ class _PeakGoal(StepGoal):
         return lively_maximum(r.t, self.view_curve(r))
 
     def exchange(self, x: ExchangeContext) -> None:
-        if self.key not in x.violated:
-            return
-        t = np.array(x.samples[f"{self.key}:t"], dtype=float)
-        top = float(x.state[f"step:{self.map_name}"][0].grid.times[-1])  # the peak times' upper bound
-        for i, load in enumerate(x.loads):
-            r = self.response(x.spec, x.design, load)
-            if self.metric(r) > self.level:
-                t[i] = min(max(self.peak(r)[1], 1e-300), top)
-        x.move(f"{self.key}:t", t)
+        self.restart_followers(x, lambda r: self.peak(r)[1])
 
 
 @dataclass(frozen=True)
@@ -232,11 +212,7 @@ class _BandGoal(StepGoal):
 
     def rows(self, b: RowBuilder) -> None:
         level = b.level(self)
-        grid = chains(b, self.map_name)[0].grid
-        lo, hi = float(grid.times[0]), float(grid.times[-1])
-        b.sample(f"{self.key}:t", np.full((b.n_scenarios, 1), hi), upper=hi)
-        log_t = b.variable(f"{self.key}:log_t", b.n_scenarios, math.log(lo), math.log(hi),
-                           self._start(b.spec, lo, hi), follows=f"{self.key}:t")
+        log_t = self.follower(b, lambda r, s: self.excursion_start(r, s.levels.get(self.key, self.level)))
         freed = []
         for i, ch in enumerate(chains(b, self.map_name)):
             e = self.offset(ch.y, ch)
@@ -248,7 +224,7 @@ class _BandGoal(StepGoal):
             e_slope = self.offset(slope, ch) - self.offset(0.0, ch)  # the offset is affine in y
             b.add(f"{self.key}:stationary[{i}]", e_slope * t / BAND, -STATIONARY, STATIONARY)
             b.add(f"{self.key}:order[{i}]", log_t[i] - ca.log(level), 0.0, math.inf)
-        times = grid.times
+        times = chains(b, self.map_name)[0].grid.times
 
         def before_level(problem: Any, lbg: np.ndarray) -> None:
             free = np.where(times >= problem.requirements.get(self.key).level, RELAX, -math.inf)
@@ -262,32 +238,16 @@ class _BandGoal(StepGoal):
         centre, band = self.centre_band(r)
         return np.abs(r.y - centre) / band
 
-    def _start(self, spec: Any, lo: float, hi: float) -> Any:
-        """The start rule of the excursion times: the worst lively excursion after the level, per load."""
-        def start(s: StartContext) -> np.ndarray:
-            level = s.levels.get(self.key, self.level)
-            times = []
-            for m in s.scenarios:
-                r = self.response(spec, s.design, Load(I_l=m.I_l, d_l=m.d_l))
-                ok = r.stable and self.centre_band(r)[1] > 0.0
-                times.append(lively_maximum(r.t, self.excursion(r), level) if ok else math.nan)
-            return clipped_log(times, lo, hi, hi)
-        return start
+    def excursion_start(self, r: StepResponse, level: float) -> float:
+        """Where an excursion time starts [s]: the worst lively excursion after ``level`` [s]."""
+        return lively_maximum(r.t, self.excursion(r), level) if self.centre_band(r)[1] > 0.0 else math.nan
 
     def exchange(self, x: ExchangeContext) -> None:
-        if self.key not in x.violated:
-            return
-        t = np.array(x.samples[f"{self.key}:t"], dtype=float)
-        top = float(x.state[f"step:{self.map_name}"][0].grid.times[-1])  # the excursion times' upper bound
-        for i, load in enumerate(x.loads):
-            r = self.response(x.spec, x.design, load)
-            if not r.stable or not self.metric(r) > self.level:
-                continue
+        def worst(r: StepResponse) -> float | None:
             after = np.flatnonzero(r.t >= self.level)
-            if after.size:
-                worst = after[int(np.argmax(self.excursion(r)[after]))]
-                t[i] = min(max(float(r.t[worst]), 1e-300), top)
-        x.move(f"{self.key}:t", t)
+            return float(r.t[after[int(np.argmax(self.excursion(r)[after]))]]) if after.size else None
+
+        self.restart_followers(x, worst)
 
 
 @dataclass(frozen=True)

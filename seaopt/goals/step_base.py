@@ -6,9 +6,11 @@ See :mod:`seaopt.goals.step` for the goals and their NLP forms.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+import casadi as ca
 import numpy as np
 
 from ..errors import ValidationError
@@ -18,7 +20,7 @@ from ..loop.step import StepResponse, batch_step, step_response
 from ..loop.step_cx import StepChain, doubling_grid
 from .base import Goal, Sense
 from .batch import GuessBatch
-from .context import RowBuilder, Scenario
+from .context import ExchangeContext, RowBuilder, Scenario, StartContext
 from .control import ControlScenario
 from .step_control import ControlStep
 from .view import Curve, GoalView, load_label
@@ -75,6 +77,40 @@ class StepGoal(Goal):
     def response(self, spec: Any, design: Any, load: Load) -> StepResponse:
         """The exact response of this goal's map."""
         return step_response(spec, self.map_name, design, load)
+
+    def follower(self, b: RowBuilder, when: Callable[[StepResponse, StartContext], float],
+                 park: float | None = None) -> ca.SX:
+        """Per load a log time variable, a *follower*, and the sample ``{key}:t`` it restarts from.
+
+        It starts at ``when(r, s)`` of the start design's exact response ``r`` at each load, and at
+        ``park`` [s] (default: the symbolic grid's last time) where that is not a finite positive
+        time; ``park`` is also the sample's default. :meth:`restart_followers` moves the sample.
+        """
+        times = chains(b, self.map_name)[0].grid.times
+        lo, hi = float(times[0]), float(times[-1])
+        park = hi if park is None else park
+        b.sample(f"{self.key}:t", np.full((b.n_scenarios, 1), park), upper=hi)
+        spec = b.spec
+
+        def start(s: StartContext) -> np.ndarray:
+            responses = (self.response(spec, s.design, Load(I_l=m.I_l, d_l=m.d_l)) for m in s.scenarios)
+            return clipped_log([when(r, s) if r.stable else math.nan for r in responses], lo, hi, park)
+
+        return b.variable(f"{self.key}:log_t", b.n_scenarios, math.log(lo), math.log(hi), start,
+                          follows=f"{self.key}:t")
+
+    def restart_followers(self, x: ExchangeContext, worst: Callable[[StepResponse], float | None]) -> None:
+        """Restart the follower of every load whose exact metric breaks the level at ``worst(r)`` [s]."""
+        if self.key not in x.violated:
+            return
+        t = np.array(x.samples[f"{self.key}:t"], dtype=float)
+        top = float(x.state[f"step:{self.map_name}"][0].grid.times[-1])  # the followers' upper bound
+        for i, load in enumerate(x.loads):
+            r = self.response(x.spec, x.design, load)
+            at = worst(r) if r.stable and self.metric(r) > self.level else None
+            if at is not None:
+                t[i] = min(max(at, 1e-300), top)
+        x.move(f"{self.key}:t", t)
 
     def exact(self, s: Scenario) -> float:
         if s.spec.delay > 0.0:
