@@ -24,10 +24,11 @@ from seaopt.errors import ValidationError
 from seaopt.goals.step import IAE, Overshoot
 from seaopt.goals.step_base import STATIONARY, lively_maximum
 from seaopt.goals.step_control import ControlStep
+from seaopt.loop.batch_responses import batch_step
 from seaopt.loop.controller import Design
 from seaopt.loop.model import Load
 from seaopt.loop.responses import frequency_response
-from seaopt.loop.step import TAIL, StepResponse, batch_step, step_polynomials, step_response
+from seaopt.loop.step import TAIL, StepResponse, step_polynomials, step_response
 from seaopt.loop.step_cx import StepChain, doubling_grid
 from seaopt.problem import load_problem
 from seaopt.references import PREVIOUS_DESIGN

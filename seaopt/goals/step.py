@@ -4,7 +4,7 @@ The IAE lives in :mod:`seaopt.goals.step_iae`, the shared pieces in :mod:`seaopt
 
 Exact metrics: :mod:`seaopt.loop.step` (the loop's polynomials realised, exactly discretised,
 extrema and crossings root-found). Cross-check: :mod:`seaopt.goals.step_control` (python-control's
-simulation of the block diagram). Guess: :func:`seaopt.loop.step.batch_step` (poles and residues
+simulation of the block diagram). Guess: :func:`seaopt.loop.batch_responses.batch_step` (poles and residues
 on a log time grid). With a loop delay the step goals are not defined (exact metric nan; the NLP
 refuses them).
 

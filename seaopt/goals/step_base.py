@@ -14,9 +14,10 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ValidationError
+from ..loop.batch_responses import batch_step
 from ..loop.model import Load
 from ..loop.sampled import expected_origin_poles
-from ..loop.step import StepResponse, batch_step, step_response
+from ..loop.step import StepResponse, step_response
 from ..loop.step_cx import StepChain, doubling_grid
 from .base import Goal, Sense
 from .batch import GuessBatch

@@ -1,17 +1,21 @@
 """Many designs at once: the maps of :mod:`seaopt.loop.responses`, evaluated with numpy broadcasting.
 
 The same written-once formulas (:data:`~seaopt.loop.responses.MAP_FUNCTIONS`) on arrays of designs,
-for the gridded initial guess (:class:`seaopt.goals.batch.GuessBatch`).
+and the step responses of :func:`seaopt.loop.step.step_polynomials` from poles and residues
+(:func:`batch_step`), for the gridded initial guess (:class:`seaopt.goals.batch.GuessBatch`).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from .model import Load
 from .responses import Factors, LoopSpec, array_factors, factor_polynomials, load_pair, map_formula
+from .step import step_polynomials
 
-__all__ = ["batch_factors", "batch_response"]
+__all__ = ["batch_factors", "batch_response", "batch_step"]
 
 
 def batch_factors(spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray, omega: np.ndarray,
@@ -52,3 +56,39 @@ def batch_response(
     n_omega = np.asarray(omega).size
     h = np.broadcast_to(np.asarray(fn(f), dtype=complex), (*shape, n_omega))
     return h.reshape(-1, n_omega)
+
+
+def batch_step(spec: LoopSpec, name: str, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray, load: Load,
+               t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Step responses of many designs on one time grid, from their poles and residues (vectorised).
+
+    ``y(t) = y_f + sum_i Res_{lambda_i} H(s) e^{s t} / s`` for simple poles; for the gridded guess,
+    which only ranks designs. Returns ``(y, final)``, shapes ``(designs, t)`` and ``(designs,)``;
+    rows of unstable designs are nan.
+    """
+    num, den = step_polynomials(spec, name, np.asarray(Kp, float), np.asarray(Kd, float),
+                                np.asarray(wc, float), load.I_l, load.d_l)
+    size = np.asarray(Kp).size
+    d = np.stack([np.broadcast_to(np.asarray(c, float), (size,)) for c in den], axis=1)
+    b = np.stack([np.broadcast_to(np.asarray(c, float), (size,)) for c in num], axis=1)
+    b = np.concatenate([np.zeros((size, d.shape[1] - b.shape[1])), b], axis=1) / d[:, :1]
+    d = d / d[:, :1]
+    n = d.shape[1] - 1
+    comp = np.zeros((size, n, n))
+    comp[:, 0, :] = -d[:, 1:]
+    comp[:, np.arange(1, n), np.arange(n - 1)] = 1.0
+    lam = np.linalg.eigvals(comp)
+    dd = d[:, :-1] * np.arange(n, 0, -1)[None, :]
+
+    def horner(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+        acc = np.broadcast_to(c[:, :1], s.shape).astype(complex)
+        for j in range(1, c.shape[1]):
+            acc = acc * s + c[:, j:j + 1]
+        return acc
+
+    with np.errstate(all="ignore"):
+        res = horner(b, lam) / (lam * horner(dd, lam))
+        final = b[:, -1] / d[:, -1]
+        y = final[:, None] + np.einsum("dm,dmt->dt", res, np.exp(lam[:, :, None] * t[None, None, :])).real
+    y[~np.all(lam.real < 0.0, axis=1)] = math.nan
+    return y, final
