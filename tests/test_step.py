@@ -231,6 +231,27 @@ def test_no_overshoot_at_all_is_met():
     assert r.peak()[0] <= r.final  # met exactly: the response never exceeds its final value
 
 
+def _settling(level):
+    step = load_problem("problems/paper_step.toml")
+    return dataclasses.replace(step, requirements=step.requirements.replace(settling_time_max_s=level))
+
+
+@pytest.mark.parametrize("level", [20.0, 1000.0])
+def test_a_settling_level_past_the_grid_is_a_loose_goal(level):
+    """T_s beyond the symbolic grid's last time (5.2 s here): the follower's t_e >= T_s row is freed, not
+    pinned on the follower's own bound (that tuned to a worse 'optimal' w_c = 167 in 7 solves)."""
+    loose, result = Tuner().tune(_settling(0.5)), Tuner().tune(_settling(level))
+    assert result.status == "optimal", result.message
+    assert_allclose([result.design.Kp, result.design.wc], [loose.design.Kp, loose.design.wc], rtol=1e-8)
+
+
+def test_a_settling_level_of_zero_is_infeasible_without_a_numerical_failure():
+    """|y - y_f| <= 2 % from t = 0 cannot hold (y(0) = 0); the t_e >= T_s row must not take log 0."""
+    result = Tuner().tune(_settling(0.0))
+    assert result.status == "infeasible"
+    assert result.solver.return_status != "Invalid_Number_Detected"
+
+
 def test_a_peak_time_off_the_peak_is_restarted_on_it():
     """Started in the flat tail, the peak time stays there; the exchange restarts it on the exact peak."""
     problem = load_problem("problems/paper_step.toml")

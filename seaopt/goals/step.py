@@ -26,7 +26,8 @@ every load, with ``e = y / y_f - 1``; every bound is moved inwards by :data:`sea
 - settling time ``T_s``: ``(e(t_k) / 0.02)^2 <= 1`` at the samples ``t_k >= T_s`` (the rows before
   it are freed at every solve, so ``T_s`` stays a parameter), at ``T_s``, and at a follower
   ``t_e >= T_s`` held on an extremum of ``e`` as the peak time is (started on the start design's
-  worst lively excursion after ``T_s``, restarted by the exchange on the worst exact one);
+  worst lively excursion after ``T_s``, restarted by the exchange on the worst exact one; with
+  ``T_s`` past the grid's last time the row ``t_e >= T_s`` is freed and ``t_e`` parks on the tail);
 - IAE: ``sum_k sigma_k (q(t_k) - q(t_{k-1})) <= level`` with ``q = int (y - 1)`` (exact) and signs
   ``sigma_k`` (parameters), plus split samples at parametric times ``z`` inside an interval, whose
   term becomes ``sigma_l (q(z) - q(t_{k-1})) + sigma_r (q(t_k) - q(z))``. For any signs a lower
@@ -213,7 +214,8 @@ class _BandGoal(StepGoal):
     def rows(self, b: RowBuilder) -> None:
         level = b.level(self)
         log_t = self.follower(b, lambda r, s: self.excursion_start(r, s.levels.get(self.key, self.level)))
-        freed = []
+        times = chains(b, self.map_name)[0].grid.times
+        freed, order = [], []
         for i, ch in enumerate(chains(b, self.map_name)):
             e = self.offset(ch.y, ch)
             freed.append(b.add(f"{self.key}[{i}]", 1.0 - (e / BAND) ** 2, RELAX, math.inf))
@@ -223,13 +225,16 @@ class _BandGoal(StepGoal):
             b.add(f"{self.key}:after[{i}]", 1.0 - (at / BAND) ** 2, RELAX, math.inf)
             e_slope = self.offset(slope, ch) - self.offset(0.0, ch)  # the offset is affine in y
             b.add(f"{self.key}:stationary[{i}]", e_slope * t / BAND, -STATIONARY, STATIONARY)
-            b.add(f"{self.key}:order[{i}]", log_t[i] - ca.log(level), 0.0, math.inf)
-        times = chains(b, self.map_name)[0].grid.times
+            order.append(b.add(f"{self.key}:order[{i}]", log_t[i] - ca.log(ca.fmax(level, float(times[0]))),
+                               0.0, math.inf))
 
         def before_level(problem: Any, lbg: np.ndarray) -> None:
-            free = np.where(times >= problem.requirements.get(self.key).level, RELAX, -math.inf)
+            level = problem.requirements.get(self.key).level
+            free = np.where(times >= level, RELAX, -math.inf)
             for index in freed:
                 lbg[index] = free
+            for index in order:  # t_e >= T_s, unless T_s is past the grid's last time, t_e's bound
+                lbg[index] = 0.0 if level < times[-1] else -math.inf
 
         b.on_rows(before_level)
 
@@ -239,8 +244,13 @@ class _BandGoal(StepGoal):
         return np.abs(r.y - centre) / band
 
     def excursion_start(self, r: StepResponse, level: float) -> float:
-        """Where an excursion time starts [s]: the worst lively excursion after ``level`` [s]."""
-        return lively_maximum(r.t, self.excursion(r), level) if self.centre_band(r)[1] > 0.0 else math.nan
+        """Where an excursion time starts [s]: the worst lively excursion after ``level`` [s].
+
+        Never before ``level``: without such an excursion, the later of the horizon and ``level``.
+        """
+        if not self.centre_band(r)[1] > 0.0:
+            return math.nan
+        return max(lively_maximum(r.t, self.excursion(r), level), level)
 
     def exchange(self, x: ExchangeContext) -> None:
         def worst(r: StepResponse) -> float | None:
