@@ -12,7 +12,8 @@ from seaopt.loop.metrics import MetricGrid, margins, scenario_metrics, stability
 from seaopt.loop.responses import response_function
 from seaopt.problem import load_problem
 from seaopt.tuning.nlp import TuningNLP
-from seaopt.tuning.solve import backed_off, soft_start
+from seaopt.tuning.solve import backed_off
+from seaopt.tuning.start import soft_start
 
 
 def _rows(nlp, problem, design, prefix):

@@ -167,12 +167,20 @@ class RowBuilder:
         self.parameters.append(Block(self.prefix + name, p, np.zeros(0), np.zeros(0)))
         return p
 
-    def sample(self, name: str, default: np.ndarray, upper: float = math.inf) -> ca.SX:
-        """Movable sample positions: a parameter with a default (:class:`~seaopt.goals.sampling.Samples`)."""
+    def sample(self, name: str, default: np.ndarray, upper: float = math.inf,
+               start: Callable[[StartContext], np.ndarray] | None = None) -> ca.SX:
+        """Movable sample positions: a parameter with a default (:class:`~seaopt.goals.sampling.Samples`).
+
+        ``start``: the sample's values at a start design (the first solve's, instead of the
+        default; :meth:`seaopt.tuning.nlp.TuningNLP.start_samples`), of the default's shape.
+        """
         default = np.asarray(default, dtype=float)
         name = self.prefix + name
         p = ca.SX.sym(name, *default.shape) if default.ndim == 2 else ca.SX.sym(name, default.size)
-        self.parameters.append(Block(name, p, np.zeros(0), np.zeros(0), default=default, upper=upper))
+        plant = self.plant
+        begin = start if start is None or plant == 0 else (lambda s: start(s.variants[plant - 1]))
+        self.parameters.append(Block(name, p, np.zeros(0), np.zeros(0), start=begin, default=default,
+                                     upper=upper))
         return p
 
     def level(self, goal: Any) -> ca.SX:

@@ -28,12 +28,18 @@ every load, with ``e = y / y_f - 1``; every bound is moved inwards by :data:`sea
   ``t_e >= T_s`` held on an extremum of ``e`` as the peak time is (started on the start design's
   worst lively excursion after ``T_s``, restarted by the exchange on the worst exact one; with
   ``T_s`` past the grid's last time the row ``t_e >= T_s`` is freed and ``t_e`` parks on the tail);
-- IAE: ``sum_k sigma_k (q(t_k) - q(t_{k-1})) <= level`` with ``q = int (y - 1)`` (exact) and signs
-  ``sigma_k`` (parameters), plus split samples at parametric times ``z`` inside an interval, whose
-  term becomes ``sigma_l (q(z) - q(t_{k-1})) + sigma_r (q(t_k) - q(z))``. For any signs a lower
-  bound of the IAE, and exact once the signs are those of ``y - 1`` and the splits sit on its zeros;
-  the exchange step sets them from the exact response (the splits on the zeros whose intervals lose
-  most), and the bound's gradient there is the IAE's (``y - 1 = 0`` at the splits);
+- IAE: per load four followers ``z_1 < ... < z_4`` held on the first zeros of ``y - y_f``
+  (``|y(z) - y_f| / |y'(z) z| <= STATIONARY``, the scale a sample) and the row
+  ``sum_j s_j (q(z_{j+1}) - q(z_j)) + sum_k sigma_k (q(t_k) - q(t_{k-1})) <= level`` with
+  ``q = int (y - y_f)`` (exact), ``s_j`` the sign after ``t = 0`` flipped at each zero, and the
+  signed intervals ``sigma_k`` (parameters) of the grid after the last zero and past it (``q_inf``).
+  For any ``z`` and signs a lower bound of the IAE, exact once the followers sit on the zeros and
+  the later lobes fit the intervals; its gradient there is the IAE's (``y - y_f = 0`` at the
+  followers). A follower with no zero to follow (its lobe below
+  :data:`~seaopt.goals.step_iae.SMALL` of the IAE) is *parked* on the horizon by the sample
+  ``{key}:on``. The start design's zeros, scales and signs start the first solve
+  (:meth:`~seaopt.goals.context.RowBuilder.sample`'s ``start``), and the exchange step resets them
+  from the exact response;
 - disturbance peak ``P``: ``(y(t_k) / P)^2 <= 1`` at every sample and at a peak time held on an
   extremum of ``y`` (``|y'(t_p) t_p / P| <= STATIONARY``), as for the overshoot;
 - disturbance recovery: as the settling time with ``(y / 0.02)^2 <= 1``.

@@ -26,8 +26,8 @@ from .control import ControlScenario
 from .step_control import ControlStep
 from .view import Curve, GoalView, load_label
 
-__all__ = ["BAND", "RELAX", "STATIONARY", "LIVELY", "lively_maximum", "clipped_log", "GUESS_TIMES", "chains",
-           "StepGoal", "last_exit", "first_crossings"]
+__all__ = ["BAND", "RELAX", "STATIONARY", "LIVELY", "lively_maximum", "padded", "clipped_log", "GUESS_TIMES",
+           "chains", "StepGoal", "last_exit", "first_crossings"]
 
 #: the settling band: 2 % of the final value (reference step), 0.02 N m per N m (disturbance step)
 BAND = 0.02
@@ -79,39 +79,53 @@ class StepGoal(Goal):
         """The exact response of this goal's map."""
         return step_response(spec, self.map_name, design, load)
 
-    def follower(self, b: RowBuilder, when: Callable[[StepResponse, StartContext], float],
-                 park: float | None = None) -> ca.SX:
-        """Per load a log time variable, a *follower*, and the sample ``{key}:t`` it restarts from.
+    def follower(self, b: RowBuilder, when: Callable[[StepResponse, StartContext], Any],
+                 park: float | None = None, count: int = 1) -> ca.SX:
+        """Per load ``count`` log time variables, *followers*, and the sample ``{key}:t`` they restart from.
 
-        It starts at ``when(r, s)`` of the start design's exact response ``r`` at each load, and at
-        ``park`` [s] (default: the symbolic grid's last time) where that is not a finite positive
-        time; ``park`` is also the sample's default. :meth:`restart_followers` moves the sample.
+        They start at ``when(r, s)`` of the start design's exact response ``r`` at each load (a time,
+        or up to ``count`` of them), and at ``park`` [s] (default: the symbolic grid's last time)
+        where that is not a finite positive time or gives fewer; ``park`` is also the sample's
+        default. :meth:`restart_followers` moves the sample. Entry ``j * n_loads + i`` is load
+        ``i``'s ``j``-th follower (the sample's ``(i, j)``, in column order).
         """
         times = chains(b, self.map_name)[0].grid.times
         lo, hi = float(times[0]), float(times[-1])
         park = hi if park is None else park
-        b.sample(f"{self.key}:t", np.full((b.n_scenarios, 1), park), upper=hi)
+        n = b.n_scenarios
+        b.sample(f"{self.key}:t", np.full((n, count), park), upper=hi)
         spec = b.spec
 
         def start(s: StartContext) -> np.ndarray:
             responses = (self.response(spec, s.design, Load(I_l=m.I_l, d_l=m.d_l)) for m in s.scenarios)
-            return clipped_log([when(r, s) if r.stable else math.nan for r in responses], lo, hi, park)
+            at = [padded(when(r, s) if r.stable else (), count) for r in responses]
+            return clipped_log([at[i][j] for j in range(count) for i in range(n)], lo, hi, park)
 
-        return b.variable(f"{self.key}:log_t", b.n_scenarios, math.log(lo), math.log(hi), start,
+        return b.variable(f"{self.key}:log_t", n * count, math.log(lo), math.log(hi), start,
                           follows=f"{self.key}:t")
 
-    def restart_followers(self, x: ExchangeContext, worst: Callable[[StepResponse], float | None]) -> None:
-        """Restart the follower of every load whose exact metric breaks the level at ``worst(r)`` [s]."""
+    def restart_followers(self, x: ExchangeContext, worst: Callable[[StepResponse], Any],
+                          park: float | None = None) -> list[int]:
+        """Restart the followers of every load whose exact metric breaks the level at ``worst(r)`` [s].
+
+        ``worst`` gives a time, a sequence of up to as many times as the load has followers (the
+        rest go to ``park`` [s], default the symbolic grid's last time), or ``None`` (leave them).
+        Returns the loads restarted.
+        """
         if self.key not in x.violated:
-            return
+            return []
         t = np.array(x.samples[f"{self.key}:t"], dtype=float)
         top = float(x.state[f"step:{self.map_name}"][0].grid.times[-1])  # the followers' upper bound
+        park = top if park is None else park
+        moved = []
         for i, load in enumerate(x.loads):
             r = self.response(x.spec, x.design, load)
             at = worst(r) if r.stable and self.metric(r) > self.level else None
             if at is not None:
-                t[i] = min(max(at, 1e-300), top)
+                t[i] = np.clip(np.nan_to_num(padded(at, t.shape[1]), nan=park), 1e-300, top)
+                moved.append(i)
         x.move(f"{self.key}:t", t)
+        return moved
 
     def exact(self, s: Scenario) -> float:
         if s.spec.delay > 0.0:
@@ -201,6 +215,12 @@ def lively_maximum(t: np.ndarray, v: np.ndarray, after: float = 0.0) -> float:
     k = k[(k < v.size - 1) & (t[k] >= after)]
     inner = k[(v[k] > v[k - 1]) & (v[k] >= v[k + 1])]
     return float(t[inner[np.argmax(v[inner])]]) if inner.size else float(t[-1])
+
+
+def padded(times: Any, count: int) -> list[float]:
+    """``times`` (one time or a sequence) as ``count`` entries: the first ``count``, then nan."""
+    seq = [float(times)] if np.ndim(times) == 0 else [float(t) for t in times]
+    return (seq + [math.nan] * count)[:count]
 
 
 def clipped_log(times: list[float], lo: float, hi: float, fallback: float) -> np.ndarray:

@@ -6,6 +6,7 @@ NLP form: see :mod:`seaopt.goals.step`.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -13,13 +14,19 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ValidationError
+from ..loop.model import Load
 from ..loop.step import StepResponse
 from .batch import GuessBatch
-from .context import ExchangeContext, RowBuilder
-from .step_base import GUESS_TIMES, RELAX, StepGoal, chains
+from .context import ExchangeContext, RowBuilder, StartContext
+from .step_base import GUESS_TIMES, RELAX, STATIONARY, StepGoal, chains
 from .step_control import ControlStep
 
-__all__ = ["IAE"]
+__all__ = ["IAE", "SMALL"]
+
+#: a lobe of ``y - y_f`` below this fraction of the IAE gets no follower (the check's tolerance: 1e-6)
+SMALL = 1e-9
+#: the samples :meth:`IAE.pattern` gives, in order
+PATTERN = ("on", "scale", "sign")
 
 
 @dataclass(frozen=True)
@@ -33,8 +40,8 @@ class IAE(StepGoal):
                                  "needs viscous loads)")
     bounds: ClassVar[tuple[float, float]] = (0.0, 1e3)
     tolerance: ClassVar[tuple[float, float]] = (1e-6, 1e-12)
-    #: split samples per load (movable)
-    splits: ClassVar[int] = 6
+    #: followers per load: the first zeros of ``y - y_f`` (the lobes after the last are taken as one)
+    followers: ClassVar[int] = 4
 
     def validate(self, loads: tuple[Any, ...]) -> None:
         if any(ld.d_l == 0.0 for ld in loads):
@@ -52,60 +59,106 @@ class IAE(StepGoal):
         iae = np.trapezoid(np.abs(1.0 - y), GUESS_TIMES, axis=1)
         return np.where(np.abs(final - 1.0) <= 1e-9, iae, math.inf)
 
+    def zeros(self, r: StepResponse) -> list[float]:
+        """The first :attr:`followers` zeros [s] of ``y - y_f`` whose lobes count (the followers' starts).
+
+        A zero is kept while the lobe after it holds at least :data:`SMALL` of the IAE: later lobes
+        (rounding-sized in the tail) change the IAE by less than its check tolerance, and their zeros
+        cannot be followed. The intervals after the last kept zero hold them.
+        """
+        if not r.stable:
+            return []
+        zeros = r.crossings(r.final)[:self.followers]
+        q = np.array([0.0, *(r.at(z)[2] for z in zeros), r.q_inf])
+        lobes = np.abs(np.diff(q))
+        small = np.flatnonzero(lobes[1:] < SMALL * np.sum(lobes))
+        return zeros[:int(small[0]) if small.size else len(zeros)]
+
+    def pattern(self, r: StepResponse, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Rows of the samples ``{key}:on``, ``{key}:scale`` and ``{key}:sign`` for the response ``r``.
+
+        ``on``: 2 for a follower on a zero of ``r``, 1 for a parked one. ``scale``: ``|y' t|`` at
+        that zero (1 if parked), so that its row measures the follower's offset in ``log t``.
+        ``sign``: per interval of the symbolic grid ``times`` [s], then the interval past it, 2 where
+        ``r`` gains ``q`` over it (``y > y_f`` mostly), else 1.
+        """
+        m = self.followers
+        zeros = self.zeros(r)
+        on = np.where(np.arange(m) < len(zeros), 2.0, 1.0)
+        scale = np.ones(m)
+        scale[:len(zeros)] = [max(abs(r.at(z)[1] * z), 1e-300) for z in zeros]
+        if not r.stable:
+            return on, scale, np.ones(times.size)
+        q = np.array([*(r.at(float(t))[2] for t in times), r.q_inf])
+        return on, scale, np.where(np.diff(q) >= 0.0, 2.0, 1.0)
+
     def rows(self, b: RowBuilder) -> None:
         level = b.level(self) + 1e-12
+        m, n = self.followers, b.n_scenarios
         times = chains(b, "H_ry")[0].grid.times
-        edges = np.concatenate([[0.0], times])
-        n, m = times.size, self.splits
-        # sign parameters (1: y < y_f, 2: y > y_f; movable samples are positive): N intervals, the tail,
-        # then (left, right) of each split; the defaults make every split neutral
-        signs = b.sample(f"{self.key}:sign", np.ones((b.n_scenarios, n + 1 + 2 * m)), upper=2.0)
-        splits = b.sample(f"{self.key}:t", np.tile(times[np.linspace(8, n - 8, m).astype(int)] * 1.01,
-                                                   (b.n_scenarios, 1)))
+        top = math.log(times[-1])
+        log_z = self.follower(b, lambda r, s: self.zeros(r), count=m)
+        start = self.start_pattern(b.spec, times)
+        on = b.sample(f"{self.key}:on", np.full((n, m), 2.0), upper=2.0, start=lambda s: start(s, 0)) - 1.0
+        scale = b.sample(f"{self.key}:scale", np.ones((n, m)), start=lambda s: start(s, 1))
+        sigma = 2.0 * b.sample(f"{self.key}:sign", np.ones((n, times.size)), upper=2.0,
+                               start=lambda s: start(s, 2)) - 3.0
         for i, ch in enumerate(chains(b, "H_ry")):
-            sigma = 2.0 * signs[i, :].T - 3.0
-            q = ca.vertcat(0.0, ch.q, ch.q_inf)
-            model = ca.dot(sigma[:n + 1], q[1:] - q[:-1])
-            for j in range(m):
-                t = splits[i, j]
-                w = ca.vertcat(*((t >= edges[k]) * (t < edges[k + 1]) for k in range(n)))
-                qa, qb, sk = ca.dot(w, q[:n]), ca.dot(w, q[1:n + 1]), ca.dot(w, sigma[:n])
-                qz = ch.at(t)[1]
-                left, right = sigma[n + 1 + 2 * j], sigma[n + 2 + 2 * j]
-                model += left * (qz - qa) + right * (qb - qz) - sk * (qb - qa)
-            b.add(f"{self.key}[{i}]", model / level - 1.0, -math.inf, -RELAX)
+            at = [ch.at(ca.exp(log_z[j * n + i])) for j in range(m)]
+            b.add(f"{self.key}[{i}]", self.model(ch, at, on[i, :], sigma[i, :], log_z[i::n]) / level - 1.0,
+                  -math.inf, -RELAX)
+            # an active follower is held on its zero, a parked one on the horizon (no flat direction)
+            held = [on[i, j] * (y - ch.final) / scale[i, j] + (1.0 - on[i, j]) * (log_z[j * n + i] - top)
+                    for j, (y, _) in enumerate(at)]
+            b.add(f"{self.key}:stationary[{i}]", ca.vertcat(*held), -STATIONARY, STATIONARY)
+            order = [on[i, j + 1] * (log_z[(j + 1) * n + i] - log_z[j * n + i]) for j in range(m - 1)]
+            b.add(f"{self.key}:order[{i}]", ca.vertcat(*order), 0.0, math.inf)
+
+    def start_pattern(self, spec: Any, times: np.ndarray) -> Callable[[StartContext, int], np.ndarray]:
+        """``start(s, part)``: part ``0, 1, 2`` of :meth:`pattern` at every load of the start design ``s``."""
+        last: dict[Any, list[tuple[np.ndarray, ...]]] = {}  # the last start design's (three samples read it)
+
+        def start(s: StartContext, part: int) -> np.ndarray:
+            key = (s.design, tuple((c.I_l, c.d_l) for c in s.scenarios))
+            if key not in last:
+                last.clear()
+                last[key] = [self.pattern(self.response(spec, s.design, Load(I_l=c.I_l, d_l=c.d_l)), times)
+                             for c in s.scenarios]
+            return np.array([p[part] for p in last[key]])
+
+        return start
+
+    @staticmethod
+    def model(ch: Any, at: list[tuple[Any, Any]], on: Any, sigma: Any, log_z: Any) -> Any:
+        """A lower bound of the IAE, exact when the active followers sit on the first zeros of ``y - y_f``.
+
+        ``sum_j s_j (q(z_{j+1}) - q(z_j))`` over ``z_0 = 0`` and the active zeros ``z_1 < ... < z_L``,
+        with ``s_j`` the sign after ``t = 0`` flipped at each zero; then from ``z_L`` to the next knot
+        with ``s_L``, and ``sigma_k (q(t_k) - q(t_{k-1}))`` over each later interval (and the one past
+        the grid, to ``q_inf``).
+        """
+        times = ch.grid.times
+        sign = ca.if_else(ch.direct < ch.final, -1.0, 1.0)
+        model, last = 0.0, 0.0
+        for j, (_, q) in enumerate(at):
+            model += on[j] * 2.0 * sign * q  # sum_j s_j (Q_{j+1} - Q_j) = sum 2 s_{j-1} Q_j + s_L Q_L
+            sign = sign * (1.0 - 2.0 * on[j])
+            last = on[j] * ca.exp(log_z[j]) + (1.0 - on[j]) * last
+        q = ca.vertcat(ch.q, ch.q_inf)
+        below = [0.0, *times[:-1]]
+        # the knot after z_L: its q closes the last lobe (the s_L Q_L above cancel against it)
+        knots = enumerate(zip(below, times, strict=True))
+        model += sign * sum(((last <= t) * (last > lo)) * q[k] for k, (lo, t) in knots)
+        later = [(last <= lo) * sigma[k - 1] * (q[k] - q[k - 1]) for k, lo in enumerate(below) if k > 0]
+        return model + sum(later) + sigma[times.size - 1] * (q[times.size] - q[times.size - 1])
 
     def exchange(self, x: ExchangeContext) -> None:
-        if self.key not in x.violated:
-            return
+        restarted = self.restart_followers(x, self.zeros)
         times = x.state["step:H_ry"][0].grid.times
-        edges = np.concatenate([[0.0], times])
-        n, m = times.size, self.splits
-        signs = np.array(x.samples[f"{self.key}:sign"], dtype=float)
-        t = np.array(x.samples[f"{self.key}:t"], dtype=float)
-        for i, load in enumerate(x.loads):
-            r = self.response(x.spec, x.design, load)
-            if not r.stable or not self.metric(r) > self.level:
-                continue
-            q = np.array([*(r.at(float(e))[2] for e in edges), r.q_inf])
-            signs[i, :n + 1] = np.where(np.diff(q) >= 0.0, 2.0, 1.0)
-            best: dict[int, tuple[float, float, float]] = {}  # interval -> (loss, zero, q at it)
-            for z in r.crossings(r.final):
-                k = int(np.searchsorted(edges, z, side="right")) - 1
-                if k < n:
-                    qz = r.at(z)[2]
-                    loss = abs(qz - q[k]) + abs(q[k + 1] - qz) - abs(q[k + 1] - q[k])
-                    if k not in best or loss > best[k][0]:
-                        best[k] = (loss, z, qz)
-            chosen = sorted(best, key=lambda k: -best[k][0])[:m]
-            spare = [k for k in range(n - 1, -1, -1) if k not in chosen][:m - len(chosen)]
-            for j, k in enumerate(sorted(chosen) + spare):
-                if k in best:
-                    _, z, qz = best[k]
-                    lr = (qz - q[k], q[k + 1] - qz)
-                else:  # neutral: both sides take the interval's own sign
-                    z, lr = 0.5 * (edges[k] + edges[k + 1]), (q[k + 1] - q[k],) * 2
-                t[i, j] = z
-                signs[i, n + 1 + 2 * j:n + 3 + 2 * j] = np.where(np.asarray(lr) >= 0.0, 2.0, 1.0)
-        x.move(f"{self.key}:sign", signs)
-        x.move(f"{self.key}:t", t)
+        parts = [np.array(x.samples[f"{self.key}:{name}"], dtype=float) for name in PATTERN]
+        for i in restarted:
+            rows = self.pattern(self.response(x.spec, x.design, x.loads[i]), times)
+            for part, row in zip(parts, rows, strict=True):
+                part[i] = row
+        for name, part in zip(PATTERN, parts, strict=True):
+            x.move(f"{self.key}:{name}", part)

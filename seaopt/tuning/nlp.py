@@ -56,6 +56,7 @@ from ..loop.responses import LoopSpec
 from ..problem import TuningProblem
 from .damping_rows import add_free_damping
 from .nlp_extension import Extension, ExtensionBuilder
+from .samples import default_samples, full_samples, start_samples
 from .stability_rows import add_stability_rows
 from .status import PROVEN_INFEASIBLE
 from .structure import Mode, NLPStructure, RawSolve
@@ -265,28 +266,15 @@ class TuningNLP:
 
     def default_samples(self) -> Samples:
         """The movable samples of an unrefined NLP, by name."""
-        return Samples({blk.name: blk.default.copy() for blk in self.builder.parameters
-                        if blk.default is not None})
+        return default_samples(self.builder.parameters)
+
+    def start_samples(self, context: StartContext) -> Samples | None:
+        """The samples with a start rule at a start design (``None``: no sample has one)."""
+        return start_samples(self.builder.parameters, context)
 
     def full_samples(self, samples: Samples | None) -> Samples:
         """``samples`` with the defaults filled in, checked against this NLP's shapes."""
-        default = self.default_samples()
-        if samples is None:
-            return default
-        unknown = sorted(set(samples.values) - set(default.values))
-        if unknown:
-            raise ValueError(f"unknown samples {unknown[0]!r}; this NLP has {sorted(default.values)}")
-        uppers = {blk.name: blk.upper for blk in self.builder.parameters if blk.default is not None}
-        out = {}
-        for name, base in default.values.items():
-            given = samples.get(name)
-            value = base if given is None else np.asarray(given, dtype=float)
-            if value.shape != base.shape:
-                raise ValueError(f"`samples[{name!r}]` must have shape {base.shape}, got {value.shape}")
-            if not np.all((value > 0.0) & (value <= uppers[name])):
-                raise ValueError(f"`samples[{name!r}]` must lie in (0, {uppers[name]:g}], got {value}")
-            out[name] = value
-        return Samples(out)
+        return full_samples(self.builder.parameters, samples)
 
     def _extra_p(self, extra_p: np.ndarray | None) -> np.ndarray:
         n = 0 if self.extension is None else self.extension.p.numel()

@@ -18,19 +18,19 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..evaluate import Evaluation, cross_check_plants, design_point, evaluate
-from ..goals.context import Scenario, StartContext
+from ..evaluate import Evaluation, cross_check_plants, evaluate
+from ..goals.context import StartContext
 from ..goals.requirements import Requirements
 from ..goals.sampling import Samples
 from ..loop.controller import Design
 from ..loop.damping import DampingFit, kd_for_damping
-from ..loop.metrics import scenario_metrics
 from ..problem import Grid, TuningProblem
 from ..problem.budgets import TIME_LIMIT, TIME_LIMIT_DEFAULT
 from .exchange import refined, restarted
 from .guess import GridPoint, grid_guess, warm_guess
 from .nlp import Mode, NLPStructure, RawSolve, TuningNLP
 from .result import SolverInfo, TuneResult, result_of
+from .start import start_context
 from .status import IPOPT_STATUS
 
 if TYPE_CHECKING:  # python-control loads where it is used
@@ -42,23 +42,6 @@ __all__ = ["Tuner", "tune", "backed_off", "CheckedSolve", "RESTARTS", "TIME_LIMI
 RESTARTS = 4
 #: default wall-time budget of one ``tune`` [s] (:data:`seaopt.problem.budgets.TIME_LIMIT`)
 TIME_LIMIT_S = TIME_LIMIT_DEFAULT
-
-
-def soft_start(problem: TuningProblem, design: Design, scenarios: tuple[Any, ...],
-               variants: tuple[tuple[Any, ...], ...] = ()) -> float:
-    """The worst exact normalised value of the soft goals at ``design`` (1 without soft goals).
-
-    ``scenarios``: metrics per load on the nominal plant; ``variants``: the same per variant.
-    """
-    plants = ((problem.spec(), scenarios), *zip(problem.variant_specs(), variants, strict=True))
-    worst = 1.0 if not problem.requirements.soft else 0.0
-    for goal in problem.requirements:
-        if goal.soft:
-            values = tuple(goal.exact(Scenario(spec, design, ld, m)) for spec, metrics in plants
-                           for ld, m in zip(problem.loads, metrics, strict=True))
-            worst = max(worst, float(goal.normalised_value(goal.worst(values))))
-    # a start on the bound is feasible for the relaxed rows; beyond the variable's range it is clipped
-    return float(np.clip(worst * 1.01, 1e-6, 1e6)) if math.isfinite(worst) else 1e6
 
 
 def backed_off(problem: TuningProblem) -> TuningProblem:
@@ -178,18 +161,11 @@ class Tuner:
 
     def start(self, nlp: TuningNLP, problem: TuningProblem, p: GridPoint) -> np.ndarray:
         """Decision vector of ``nlp`` at grid point ``p``, crossovers from the exact metrics."""
-        spec = problem.spec()
-        d = Design(Kp=p.Kp, Kd=p.Kd, wc=p.wc)
-        w = problem.objective.weight
-        scenarios = tuple(scenario_metrics(spec, d, load, w) for load in problem.loads)
-        variants = tuple(tuple(scenario_metrics(vs, d, load, w) for load in problem.loads)
-                         for vs in problem.variant_specs())
-        point = design_point(problem, d, scenarios)
-        soft = soft_start(problem, d, scenarios, variants)
-        levels = {g.key: g.level for g in problem.requirements if g.numeric}
-        return nlp.start(StartContext(d, scenarios, point, soft,
-                                      tuple(StartContext(d, v, point, soft, levels=levels) for v in variants),
-                                      levels=levels))
+        return nlp.start(self.context(problem, p))
+
+    def context(self, problem: TuningProblem, p: GridPoint) -> StartContext:
+        """The exact metrics of grid point ``p`` that the start rules read (:func:`start_context`)."""
+        return start_context(problem, Design(Kp=p.Kp, Kd=p.Kd, wc=p.wc))
 
     def solve_checked(
         self, nlp: TuningNLP, problem: TuningProblem, starts: list[np.ndarray], *, max_exchanges: int = 4,
@@ -298,8 +274,11 @@ class Tuner:
             nlp, built = self.nlp(work)
             run.rebuilt |= built
             run.build_s += nlp.build_s if built else 0.0
-            solved = self.solve_checked(nlp, work, [self.start(nlp, work, p) for p in points],
-                                        max_exchanges=max_refinements - refinements, deadline=run.deadline)
+            contexts = [self.context(work, p) for p in points]
+            # the samples with a start rule (e.g. the IAE's active zeros) are the first point's
+            solved = self.solve_checked(nlp, work, [nlp.start(c) for c in contexts],
+                                        max_exchanges=max_refinements - refinements,
+                                        samples=nlp.start_samples(contexts[0]), deadline=run.deadline)
             run.raws += solved.solves
             run.evaluations.append(solved.evaluation)
             run.locally_infeasible |= any(IPOPT_STATUS.get(r.return_status) == "infeasible"

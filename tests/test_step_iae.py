@@ -1,0 +1,128 @@
+"""The IAE goal's NLP form (seaopt.goals.step_iae): zero followers, then signed intervals.
+
+The row's model is a lower bound of the exact IAE for any follower positions and signs. With the
+active followers on the first zeros of ``y - y_f`` it is exact (to rounding) when the lobes after
+the fourth are below SMALL of the IAE; a response with more lobes than followers loses what the
+symbolic grid's intervals cannot separate (5 % and 14 % for the 11- and 15-zero designs below),
+and the exact check rejects a design there.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from seaopt.goals.sampling import Samples
+from seaopt.loop.controller import Design
+from seaopt.loop.model import Load
+from seaopt.loop.step import step_response
+from seaopt.problem import load_problem
+from seaopt.tuning.guess import grid_guess
+from seaopt.tuning.solve import Tuner
+
+LOAD = Load(I_l=0.04, d_l=0.5)
+PAPER = load_problem("problems/paper.toml")
+#: the IAE binds here (the case of tests/test_goals.py)
+PROBLEM = dataclasses.replace(PAPER, loads=(LOAD,),
+                              objective=dataclasses.replace(PAPER.objective, design_load=LOAD),
+                              requirements=PAPER.requirements.replace(iae_max=0.0061, effort_max_db=None))
+IAE_MAX = PROBLEM.requirements.get("iae_max")
+#: the symbolic chain's q is exact to rounding of the matrix products (measured: 1.1e-11 of the IAE)
+ROUND = 1e-9
+#: designs ``(K_p, K_d [s], w_c [rad/s])`` with 1 to 4 zeros of ``y - y_f`` (mode "free": any K_d)
+DAMPED = [Design(Kp=kp, Kd=kd, wc=wc)
+          for kp, kd, wc in [(11.8, 0.0398, 355.8), (5.0, 0.0, 50.0), (2.0, 0.003, 10.0)]]
+#: 11 and 15 zeros, with the model's measured loss
+OSCILLATING = [(Design(Kp=30.0, Kd=0.01, wc=300.0), 0.047), (Design(Kp=20.0, Kd=0.002, wc=100.0), 0.139)]
+DESIGNS = DAMPED + [d for d, _ in OSCILLATING]
+
+
+@pytest.fixture(scope="module")
+def free():
+    """The IAE problem's NLP in mode "free" (``K_d`` a variable) and its goal."""
+    tuner = Tuner(mode="free")
+    return tuner.nlp(PROBLEM)[0], PROBLEM.requirements.get("iae_max")
+
+
+def _model(nlp, goal, design, zeros=None, pattern=None):
+    """The row's IAE bound at ``design`` [N m s per N m], followers at ``zeros`` (default: the exact ones)."""
+    r = step_response(PROBLEM.spec(), "H_ry", design, LOAD)
+    times = nlp.builder.state["step:H_ry"][0].grid.times
+    on, scale, sign = goal.pattern(r, times) if pattern is None else pattern
+    m = goal.followers
+    z = np.array((list(goal.zeros(r) if zeros is None else zeros) + [times[-1]] * m)[:m])
+    samples = Samples({"iae_max:t": z[None, :], "iae_max:on": on[None, :], "iae_max:scale": scale[None, :],
+                       "iae_max:sign": sign[None, :]})
+    x = np.zeros(nlp.solver.size_in(0)[0])
+    x[nlp.builder.x_index("Kp")], x[nlp.builder.x_index("Kd")] = design.Kp, design.Kd
+    x[nlp.builder.x_index("log_wc")] = np.log(design.wc)
+    x[nlp.builder.x_index("iae_max:log_t")] = np.log(z)
+    g = np.asarray(nlp.functions["g"](x, nlp.parameters(PROBLEM, samples))).ravel()
+    row = next(b.index for b in nlp.builder.rows if b.name == "iae_max[0]")
+    return (float(g[row][0]) + 1.0) * (goal.level + 1e-12), r
+
+
+@pytest.mark.parametrize("design", DAMPED)
+def test_the_bound_is_the_iae_with_the_followers_on_the_zeros(free, design):
+    """Exact to rounding (measured 2e-10) where the followers hold every lobe above SMALL."""
+    model, r = _model(*free, design)
+    assert len(r.crossings(r.final)) >= 1
+    assert_allclose(model, r.iae(), rtol=ROUND)
+
+
+@pytest.mark.parametrize(("design", "loss"), OSCILLATING)
+def test_lobes_past_the_followers_are_only_bounded(free, design, loss):
+    """More lobes than followers: a lower bound, low by what the intervals cannot separate."""
+    model, r = _model(*free, design)
+    assert_allclose(1.0 - model / r.iae(), loss, atol=0.002)
+
+
+@pytest.mark.parametrize("design", DESIGNS)
+@pytest.mark.parametrize("shift", [0.9, 1.1])
+def test_the_bound_is_below_the_iae_anywhere_else(free, design, shift):
+    """Followers off their zeros, or every follower parked with every sign "below": still a lower bound."""
+    nlp, goal = free
+    d = design
+    r = step_response(PROBLEM.spec(), "H_ry", d, LOAD)
+    moved, _ = _model(nlp, goal, d, zeros=[z * shift for z in goal.zeros(r)])
+    times = nlp.builder.state["step:H_ry"][0].grid.times
+    m = goal.followers
+    parked, _ = _model(nlp, goal, d, pattern=(np.ones(m), np.ones(m), np.ones(times.size)))
+    assert moved <= r.iae() * (1.0 + ROUND) and parked <= r.iae() * (1.0 + ROUND)
+    assert parked < r.iae() * (1.0 - 1e-3)  # a real loss: the lobes above y_f count negatively
+
+
+def _solved(samples=None):
+    tuner = Tuner()
+    nlp, _ = tuner.nlp(PROBLEM)
+    context = tuner.context(PROBLEM, grid_guess(PROBLEM, tuner.kd_of(PROBLEM)).starts[0])
+    start = nlp.start_samples(context) if samples is None else samples
+    return nlp, tuner.solve_checked(nlp, PROBLEM, [nlp.start(context)], samples=start)
+
+
+def test_the_iae_solves_once_with_its_followers_on_the_zeros():
+    """Started on the start design's zeros and signs, the followers follow: one solve (three before)."""
+    nlp, solved = _solved()
+    assert len(solved.solves) == 1 and solved.evaluation.feasible
+    r = step_response(PROBLEM.spec(), "H_ry", solved.evaluation.design, LOAD)
+    # the goal binds at its backed-off level, RELAX = 2e-8 inside it (less IPOPT's 1e-8 bound relaxation)
+    assert_allclose(r.iae(), IAE_MAX.nlp_level(), rtol=5e-8)
+    zero = r.crossings(r.final)[0]
+    z = float(np.exp(solved.raw.x[nlp.builder.x_index("iae_max:log_t")][0]))
+    slope = abs(r.at(zero)[1])
+    assert abs(z - zero) <= 2e-8 / slope  # |y - y_f| <= STATIONARY (+ IPOPT's 1e-8) at the follower
+
+
+def test_parked_followers_are_put_on_the_zeros_by_the_exchange():
+    """All followers parked at the start: the first solve misses the lobe over y_f; the exchange wakes one."""
+    parked = Samples({"iae_max:on": np.ones((1, 4))})
+    nlp, solved = _solved(parked)
+    assert len(solved.solves) == 2 and solved.evaluation.feasible
+    assert_allclose(solved.samples["iae_max:on"], [[2.0, 1.0, 1.0, 1.0]])
+    r = step_response(PROBLEM.spec(), "H_ry", solved.evaluation.design, LOAD)
+    assert_allclose(r.iae(), IAE_MAX.nlp_level(), rtol=5e-8)
+    _, once = _solved()
+    assert_allclose([solved.raw.Kp, solved.raw.wc], [once.raw.Kp, once.raw.wc], rtol=1e-7)
