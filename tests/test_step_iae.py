@@ -1,10 +1,10 @@
-"""The IAE goal's NLP form (seaopt.goals.step_iae): zero followers, then signed intervals.
+"""The IAE goal's NLP form (seaopt.goals.step_iae): followers on the zeros of ``y - y_f``.
 
 The row's model is a lower bound of the exact IAE for any follower positions and signs. With the
-active followers on the first zeros of ``y - y_f`` it is exact (to rounding) when the lobes after
-the fourth are below SMALL of the IAE; a response with more lobes than followers loses what the
-symbolic grid's intervals cannot separate (5 % and 14 % for the 11- and 15-zero designs below),
-and the exact check rejects a design there.
+active followers on the first zeros it is exact (to rounding) when the lobes after the fifth are
+below SMALL of the IAE; a response with more lobes than followers loses what those lobes cancel
+of each other (3 % and 25 % for the 11- and 15-zero designs below), and the exact check rejects a
+design there.
 """
 
 from __future__ import annotations
@@ -34,10 +34,12 @@ IAE_MAX = PROBLEM.requirements.get("iae_max")
 ROUND = 1e-9
 #: designs ``(K_p, K_d [s], w_c [rad/s])`` with 1 to 4 zeros of ``y - y_f`` (mode "free": any K_d)
 DAMPED = [Design(Kp=kp, Kd=kd, wc=wc)
-          for kp, kd, wc in [(11.8, 0.0398, 355.8), (5.0, 0.0, 50.0), (2.0, 0.003, 10.0)]]
+          for kp, kd, wc in [(11.8, 0.0398, 355.8), (5.0, 0.0, 50.0), (2.0, 0.003, 10.0), (10.0, 0.01, 100)]]
 #: 11 and 15 zeros, with the model's measured loss
-OSCILLATING = [(Design(Kp=30.0, Kd=0.01, wc=300.0), 0.047), (Design(Kp=20.0, Kd=0.002, wc=100.0), 0.139)]
+OSCILLATING = [(Design(Kp=30.0, Kd=0.01, wc=300.0), 0.034), (Design(Kp=20.0, Kd=0.002, wc=100.0), 0.247)]
 DESIGNS = DAMPED + [d for d, _ in OSCILLATING]
+#: the bound's loss on a ripple then a slow creep back (7 zeros): 0.82 without the tail's sign flip
+LOSS_CREEP = 0.330
 
 
 @pytest.fixture(scope="module")
@@ -51,11 +53,11 @@ def _model(nlp, goal, design, zeros=None, pattern=None):
     """The row's IAE bound at ``design`` [N m s per N m], followers at ``zeros`` (default: the exact ones)."""
     r = step_response(PROBLEM.spec(), "H_ry", design, LOAD)
     times = nlp.builder.state["step:H_ry"][0].grid.times
-    on, scale, sign = goal.pattern(r, times) if pattern is None else pattern
+    on, scale, tail = goal.pattern(r) if pattern is None else pattern
     m = goal.followers
     z = np.array((list(goal.zeros(r) if zeros is None else zeros) + [times[-1]] * m)[:m])
     samples = Samples({"iae_max:t": z[None, :], "iae_max:on": on[None, :], "iae_max:scale": scale[None, :],
-                       "iae_max:sign": sign[None, :]})
+                       "iae_max:tail": tail[None, :]})
     x = np.zeros(nlp.solver.size_in(0)[0])
     x[nlp.builder.x_index("Kp")], x[nlp.builder.x_index("Kd")] = design.Kp, design.Kd
     x[nlp.builder.x_index("log_wc")] = np.log(design.wc)
@@ -67,7 +69,7 @@ def _model(nlp, goal, design, zeros=None, pattern=None):
 
 @pytest.mark.parametrize("design", DAMPED)
 def test_the_bound_is_the_iae_with_the_followers_on_the_zeros(free, design):
-    """Exact to rounding (measured 2e-10) where the followers hold every lobe above SMALL."""
+    """Exact to rounding (measured 8e-10) where the followers hold every lobe above SMALL."""
     model, r = _model(*free, design)
     assert len(r.crossings(r.final)) >= 1
     assert_allclose(model, r.iae(), rtol=ROUND)
@@ -83,14 +85,13 @@ def test_lobes_past_the_followers_are_only_bounded(free, design, loss):
 @pytest.mark.parametrize("design", DESIGNS)
 @pytest.mark.parametrize("shift", [0.9, 1.1])
 def test_the_bound_is_below_the_iae_anywhere_else(free, design, shift):
-    """Followers off their zeros, or every follower parked with every sign "below": still a lower bound."""
+    """Followers off their zeros, or every follower parked: still a lower bound."""
     nlp, goal = free
     d = design
     r = step_response(PROBLEM.spec(), "H_ry", d, LOAD)
     moved, _ = _model(nlp, goal, d, zeros=[z * shift for z in goal.zeros(r)])
-    times = nlp.builder.state["step:H_ry"][0].grid.times
     m = goal.followers
-    parked, _ = _model(nlp, goal, d, pattern=(np.ones(m), np.ones(m), np.ones(times.size)))
+    parked, _ = _model(nlp, goal, d, pattern=(np.ones(m), np.ones(m), np.ones(1)))
     assert moved <= r.iae() * (1.0 + ROUND) and parked <= r.iae() * (1.0 + ROUND)
     assert parked < r.iae() * (1.0 - 1e-3)  # a real loss: the lobes above y_f count negatively
 
@@ -118,11 +119,24 @@ def test_the_iae_solves_once_with_its_followers_on_the_zeros():
 
 def test_parked_followers_are_put_on_the_zeros_by_the_exchange():
     """All followers parked at the start: the first solve misses the lobe over y_f; the exchange wakes one."""
-    parked = Samples({"iae_max:on": np.ones((1, 4))})
+    parked = Samples({"iae_max:on": np.ones((1, IAE_MAX.followers))})
     nlp, solved = _solved(parked)
     assert len(solved.solves) == 2 and solved.evaluation.feasible
-    assert_allclose(solved.samples["iae_max:on"], [[2.0, 1.0, 1.0, 1.0]])
+    assert_allclose(solved.samples["iae_max:on"], [[2.0, 1.0, 1.0, 1.0, 1.0]])
     r = step_response(PROBLEM.spec(), "H_ry", solved.evaluation.design, LOAD)
     assert_allclose(r.iae(), IAE_MAX.nlp_level(), rtol=5e-8)
     _, once = _solved()
     assert_allclose([solved.raw.Kp, solved.raw.wc], [once.raw.Kp, once.raw.wc], rtol=1e-7)
+
+
+def test_the_lobes_after_the_followers_count_with_the_sign_of_their_sum(free):
+    """A ripple, then a slow creep back (7 zeros): the lumped lobes' sum has the other sign than the first."""
+    nlp, goal = free
+    creep = Design(Kp=30.0, Kd=0.003, wc=30.0)
+    r = step_response(PROBLEM.spec(), "H_ry", creep, LOAD)
+    on, scale, tail = goal.pattern(r)
+    assert tail[0] == 2.0
+    flipped, _ = _model(nlp, goal, creep)
+    kept, _ = _model(nlp, goal, creep, pattern=(on, scale, np.ones(1)))
+    assert kept < flipped <= r.iae() * (1.0 + ROUND)
+    assert_allclose(1.0 - flipped / r.iae(), LOSS_CREEP, atol=0.002)

@@ -28,18 +28,17 @@ every load, with ``e = y / y_f - 1``; every bound is moved inwards by :data:`sea
   ``t_e >= T_s`` held on an extremum of ``e`` as the peak time is (started on the start design's
   worst lively excursion after ``T_s``, restarted by the exchange on the worst exact one; with
   ``T_s`` past the grid's last time the row ``t_e >= T_s`` is freed and ``t_e`` parks on the tail);
-- IAE: per load four followers ``z_1 < ... < z_4`` held on the first zeros of ``y - y_f``
+- IAE: per load five followers ``z_1 < ... < z_5`` held on the first zeros of ``y - y_f``
   (``|y(z) - y_f| / |y'(z) z| <= STATIONARY``, the scale a sample) and the row
-  ``sum_j s_j (q(z_{j+1}) - q(z_j)) + sum_k sigma_k (q(t_k) - q(t_{k-1})) <= level`` with
-  ``q = int (y - y_f)`` (exact), ``s_j`` the sign after ``t = 0`` flipped at each zero, and the
-  signed intervals ``sigma_k`` (parameters) of the grid after the last zero and past it (``q_inf``).
-  For any ``z`` and signs a lower bound of the IAE, exact once the followers sit on the zeros and
-  the later lobes fit the intervals; its gradient there is the IAE's (``y - y_f = 0`` at the
-  followers). A follower with no zero to follow (its lobe below
-  :data:`~seaopt.goals.step_iae.SMALL` of the IAE) is *parked* on the horizon by the sample
-  ``{key}:on``. The start design's zeros, scales and signs start the first solve
-  (:meth:`~seaopt.goals.context.RowBuilder.sample`'s ``start``), and the exchange step resets them
-  from the exact response;
+  ``sum_j s_j (q(z_{j+1}) - q(z_j)) <= level`` from ``z_0 = 0`` to ``z_6 = inf`` (``q_inf``), with
+  ``q = int (y - y_f)`` (exact) and ``s_j`` the sign after ``t = 0`` flipped at each zero (the last,
+  for the lobes after the last follower taken as one, the sign of their sum: a sample). For any
+  ``z`` and signs a lower bound of the IAE, exact once the followers sit on the zeros and the later
+  lobes are negligible; its gradient there is the IAE's (``y - y_f = 0`` at the followers). A
+  follower with no zero to follow (its lobe below :data:`~seaopt.goals.step_iae.SMALL` of the IAE)
+  is *parked* on the horizon by the sample ``{key}:on``. The start design's zeros, scales and signs
+  start the first solve (:meth:`~seaopt.goals.context.RowBuilder.sample`'s ``start``), and the
+  exchange step resets them from the exact response;
 - disturbance peak ``P``: ``(y(t_k) / P)^2 <= 1`` at every sample and at a peak time held on an
   extremum of ``y`` (``|y'(t_p) t_p / P| <= STATIONARY``), as for the overshoot;
 - disturbance recovery: as the settling time with ``(y / 0.02)^2 <= 1``.

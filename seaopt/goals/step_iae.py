@@ -23,10 +23,10 @@ from .step_control import ControlStep
 
 __all__ = ["IAE", "SMALL"]
 
+#: the samples :meth:`IAE.pattern` gives, in order
+PATTERN = ("on", "scale", "tail")
 #: a lobe of ``y - y_f`` below this fraction of the IAE gets no follower (the check's tolerance: 1e-6)
 SMALL = 1e-9
-#: the samples :meth:`IAE.pattern` gives, in order
-PATTERN = ("on", "scale", "sign")
 
 
 @dataclass(frozen=True)
@@ -41,7 +41,7 @@ class IAE(StepGoal):
     bounds: ClassVar[tuple[float, float]] = (0.0, 1e3)
     tolerance: ClassVar[tuple[float, float]] = (1e-6, 1e-12)
     #: followers per load: the first zeros of ``y - y_f`` (the lobes after the last are taken as one)
-    followers: ClassVar[int] = 4
+    followers: ClassVar[int] = 5
 
     def validate(self, loads: tuple[Any, ...]) -> None:
         if any(ld.d_l == 0.0 for ld in loads):
@@ -64,7 +64,7 @@ class IAE(StepGoal):
 
         A zero is kept while the lobe after it holds at least :data:`SMALL` of the IAE: later lobes
         (rounding-sized in the tail) change the IAE by less than its check tolerance, and their zeros
-        cannot be followed. The intervals after the last kept zero hold them.
+        cannot be followed.
         """
         if not r.stable:
             return []
@@ -74,39 +74,39 @@ class IAE(StepGoal):
         small = np.flatnonzero(lobes[1:] < SMALL * np.sum(lobes))
         return zeros[:int(small[0]) if small.size else len(zeros)]
 
-    def pattern(self, r: StepResponse, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Rows of the samples ``{key}:on``, ``{key}:scale`` and ``{key}:sign`` for the response ``r``.
+    def pattern(self, r: StepResponse) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Rows of the samples ``{key}:on``, ``{key}:scale`` and ``{key}:tail`` for the response ``r``.
 
         ``on``: 2 for a follower on a zero of ``r``, 1 for a parked one. ``scale``: ``|y' t|`` at
         that zero (1 if parked), so that its row measures the follower's offset in ``log t``.
-        ``sign``: per interval of the symbolic grid ``times`` [s], then the interval past it, 2 where
-        ``r`` gains ``q`` over it (``y > y_f`` mostly), else 1.
+        ``tail``: 2 where the lobes after the last zero add up to the sign opposite to the first of
+        them (a slow creep after the ripples), else 1.
         """
         m = self.followers
         zeros = self.zeros(r)
-        on = np.where(np.arange(m) < len(zeros), 2.0, 1.0)
         scale = np.ones(m)
         scale[:len(zeros)] = [max(abs(r.at(z)[1] * z), 1e-300) for z in zeros]
-        if not r.stable:
-            return on, scale, np.ones(times.size)
-        q = np.array([*(r.at(float(t))[2] for t in times), r.q_inf])
-        return on, scale, np.where(np.diff(q) >= 0.0, 2.0, 1.0)
+        flip = 1.0
+        if r.stable:
+            after = [z for z in r.crossings(r.final) if not zeros or z > zeros[-1]]
+            q_last = r.at(zeros[-1])[2] if zeros else 0.0
+            first = (r.at(after[0])[2] if after else r.q_inf) - q_last
+            flip = 2.0 if first * (r.q_inf - q_last) < 0.0 else 1.0
+        return np.where(np.arange(m) < len(zeros), 2.0, 1.0), scale, np.array([flip])
 
     def rows(self, b: RowBuilder) -> None:
         level = b.level(self) + 1e-12
         m, n = self.followers, b.n_scenarios
-        times = chains(b, "H_ry")[0].grid.times
-        top = math.log(times[-1])
+        top = math.log(chains(b, "H_ry")[0].grid.times[-1])
         log_z = self.follower(b, lambda r, s: self.zeros(r), count=m)
-        start = self.start_pattern(b.spec, times)
+        start = self.start_pattern(b.spec)
         on = b.sample(f"{self.key}:on", np.full((n, m), 2.0), upper=2.0, start=lambda s: start(s, 0)) - 1.0
         scale = b.sample(f"{self.key}:scale", np.ones((n, m)), start=lambda s: start(s, 1))
-        sigma = 2.0 * b.sample(f"{self.key}:sign", np.ones((n, times.size)), upper=2.0,
-                               start=lambda s: start(s, 2)) - 3.0
+        flip = b.sample(f"{self.key}:tail", np.ones((n, 1)), upper=2.0, start=lambda s: start(s, 2)) - 1.0
         for i, ch in enumerate(chains(b, "H_ry")):
             at = [ch.at(ca.exp(log_z[j * n + i])) for j in range(m)]
-            b.add(f"{self.key}[{i}]", self.model(ch, at, on[i, :], sigma[i, :], log_z[i::n]) / level - 1.0,
-                  -math.inf, -RELAX)
+            model = self.model(ch, [q for _, q in at], on[i, :], 1.0 - 2.0 * flip[i, 0])
+            b.add(f"{self.key}[{i}]", model / level - 1.0, -math.inf, -RELAX)
             # an active follower is held on its zero, a parked one on the horizon (no flat direction)
             held = [on[i, j] * (y - ch.final) / scale[i, j] + (1.0 - on[i, j]) * (log_z[j * n + i] - top)
                     for j, (y, _) in enumerate(at)]
@@ -114,50 +114,43 @@ class IAE(StepGoal):
             order = [on[i, j + 1] * (log_z[(j + 1) * n + i] - log_z[j * n + i]) for j in range(m - 1)]
             b.add(f"{self.key}:order[{i}]", ca.vertcat(*order), 0.0, math.inf)
 
-    def start_pattern(self, spec: Any, times: np.ndarray) -> Callable[[StartContext, int], np.ndarray]:
-        """``start(s, part)``: part ``0, 1, 2`` of :meth:`pattern` at every load of the start design ``s``."""
-        last: dict[Any, list[tuple[np.ndarray, ...]]] = {}  # the last start design's (three samples read it)
+    def start_pattern(self, spec: Any) -> Callable[[StartContext, int], np.ndarray]:
+        """``start(s, part)``: part ``part`` of :meth:`pattern` at each load of the start design ``s``."""
+        last: dict[Any, list[tuple[np.ndarray, ...]]] = {}  # the last design's (its three samples read it)
 
         def start(s: StartContext, part: int) -> np.ndarray:
             key = (s.design, tuple((c.I_l, c.d_l) for c in s.scenarios))
             if key not in last:
                 last.clear()
-                last[key] = [self.pattern(self.response(spec, s.design, Load(I_l=c.I_l, d_l=c.d_l)), times)
+                last[key] = [self.pattern(self.response(spec, s.design, Load(I_l=c.I_l, d_l=c.d_l)))
                              for c in s.scenarios]
             return np.array([p[part] for p in last[key]])
 
         return start
 
     @staticmethod
-    def model(ch: Any, at: list[tuple[Any, Any]], on: Any, sigma: Any, log_z: Any) -> Any:
-        """A lower bound of the IAE, exact when the active followers sit on the first zeros of ``y - y_f``.
+    def model(ch: Any, q: list[Any], on: Any, tail: Any) -> Any:
+        """A lower bound of the IAE, exact when the active followers sit on the zeros of ``y - y_f``.
 
-        ``sum_j s_j (q(z_{j+1}) - q(z_j))`` over ``z_0 = 0`` and the active zeros ``z_1 < ... < z_L``,
-        with ``s_j`` the sign after ``t = 0`` flipped at each zero; then from ``z_L`` to the next knot
-        with ``s_L``, and ``sigma_k (q(t_k) - q(t_{k-1}))`` over each later interval (and the one past
-        the grid, to ``q_inf``).
+        ``sum_j s_j (q(z_{j+1}) - q(z_j))`` over ``z_0 = 0`` (``q = 0``), the active zeros
+        ``z_1 < ... < z_L`` at which ``q`` is ``q[j]`` and ``z_{L+1} = inf`` (``q_inf``), with ``s_j``
+        the sign of ``y - y_f`` after ``t = 0`` flipped at each zero, except ``s_L`` times ``tail``
+        (``-1`` where the lobes after ``z_L`` add up to the other sign). Those lobes count as one,
+        which loses what they cancel of each other.
         """
-        times = ch.grid.times
         sign = ca.if_else(ch.direct < ch.final, -1.0, 1.0)
         model, last = 0.0, 0.0
-        for j, (_, q) in enumerate(at):
-            model += on[j] * 2.0 * sign * q  # sum_j s_j (Q_{j+1} - Q_j) = sum 2 s_{j-1} Q_j + s_L Q_L
+        for j, qj in enumerate(q):
+            model += on[j] * 2.0 * sign * qj  # sum_j s_j (Q_{j+1} - Q_j) = sum_j 2 s_{j-1} Q_j + s_L Q_L
             sign = sign * (1.0 - 2.0 * on[j])
-            last = on[j] * ca.exp(log_z[j]) + (1.0 - on[j]) * last
-        q = ca.vertcat(ch.q, ch.q_inf)
-        below = [0.0, *times[:-1]]
-        # the knot after z_L: its q closes the last lobe (the s_L Q_L above cancel against it)
-        knots = enumerate(zip(below, times, strict=True))
-        model += sign * sum(((last <= t) * (last > lo)) * q[k] for k, (lo, t) in knots)
-        later = [(last <= lo) * sigma[k - 1] * (q[k] - q[k - 1]) for k, lo in enumerate(below) if k > 0]
-        return model + sum(later) + sigma[times.size - 1] * (q[times.size] - q[times.size - 1])
+            last = on[j] * qj + (1.0 - on[j]) * last
+        return model + sign * last + tail * sign * (ch.q_inf - last)
 
     def exchange(self, x: ExchangeContext) -> None:
         restarted = self.restart_followers(x, self.zeros)
-        times = x.state["step:H_ry"][0].grid.times
         parts = [np.array(x.samples[f"{self.key}:{name}"], dtype=float) for name in PATTERN]
         for i in restarted:
-            rows = self.pattern(self.response(x.spec, x.design, x.loads[i]), times)
+            rows = self.pattern(self.response(x.spec, x.design, x.loads[i]))
             for part, row in zip(parts, rows, strict=True):
                 part[i] = row
         for name, part in zip(PATTERN, parts, strict=True):
