@@ -25,7 +25,7 @@ from ..problem import TuningProblem
 
 __all__ = ["GridPoint", "GridGuess", "Landscape", "landscape", "grid_bounds", "grid_guess", "warm_guess"]
 
-OMEGA = np.geomspace(1e-1, 1e6, 701)
+OMEGA = np.geomspace(1e-1, 1e6, 351)
 
 
 @dataclass(frozen=True)
