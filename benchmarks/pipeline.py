@@ -87,18 +87,18 @@ class Phases:
         """Time the phases of ``seaopt.tuning.solve`` by wrapping what ``tune`` calls."""
         saved = {"grid_guess": solve_module.grid_guess, "evaluate": solve_module.evaluate,
                  "cross_check_plants": solve_module.cross_check_plants}
-        start, nlp_solve = Tuner.start, TuningNLP.solve
+        start, nlp_solve = Tuner.context, TuningNLP.solve
         solve_module.grid_guess = self.wrap("guess", saved["grid_guess"])  # type: ignore[assignment]
         solve_module.evaluate = self.wrap("exact", saved["evaluate"])  # type: ignore[assignment]
         solve_module.cross_check_plants = self.wrap("cross_check", saved["cross_check_plants"])  # type: ignore[assignment]
-        Tuner.start = self.wrap("start", start)  # type: ignore[method-assign]
+        Tuner.context = self.wrap("start", start)  # type: ignore[method-assign]
         TuningNLP.solve = self.wrap("solve", nlp_solve)  # type: ignore[method-assign]
         try:
             yield self
         finally:
             for name, fn in saved.items():
                 setattr(solve_module, name, fn)
-            Tuner.start, TuningNLP.solve = start, nlp_solve  # type: ignore[method-assign]
+            Tuner.context, TuningNLP.solve = start, nlp_solve  # type: ignore[method-assign]
 
 
 def baseline(problem: TuningProblem, tuner: Tuner) -> tuple[float, float, float, int]:
