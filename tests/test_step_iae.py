@@ -140,3 +140,16 @@ def test_the_lobes_after_the_followers_count_with_the_sign_of_their_sum(free):
     kept, _ = _model(nlp, goal, creep, pattern=(on, scale, np.ones(1)))
     assert kept < flipped <= r.iae() * (1.0 + ROUND)
     assert_allclose(1.0 - flipped / r.iae(), LOSS_CREEP, atol=0.002)
+
+
+def test_the_view_draws_the_error_whose_area_is_the_iae():
+    """``|y - y_f|`` up to where 99.9 % of its area is reached; the title gives the exact IAE."""
+    design = DAMPED[0]
+    (view,) = IAE_MAX.view(PROBLEM.spec(), design, (LOAD,))
+    r = step_response(PROBLEM.spec(), "H_ry", design, LOAD)
+    (curve,) = view.curves
+    assert f"{r.iae():.4g}" in view.title and "limit 0.0061" in view.title
+    assert_allclose(curve.y, np.abs(r.y - r.final)[:curve.y.size])
+    # the knots' trapezoids are within 1e-3 of the exact area; the window holds at least 99.9 % of it
+    assert 0.998 * r.iae() <= np.trapezoid(curve.y, curve.x) <= 1.001 * r.iae()
+    assert curve.x[-1] < r.t[-1]

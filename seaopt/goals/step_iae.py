@@ -20,6 +20,7 @@ from .batch import GuessBatch
 from .context import ExchangeContext, RowBuilder, StartContext
 from .step_base import GUESS_TIMES, RELAX, STATIONARY, StepGoal, chains
 from .step_control import ControlStep
+from .view import Curve, GoalView, load_label
 
 __all__ = ["IAE", "SMALL"]
 
@@ -145,6 +146,32 @@ class IAE(StepGoal):
             sign = sign * (1.0 - 2.0 * on[j])
             last = on[j] * qj + (1.0 - on[j]) * last
         return model + sign * last + tail * sign * (ch.q_inf - last)
+
+    def view(self, spec: Any, design: Any, loads: tuple[Any, ...]) -> tuple[GoalView, ...]:
+        """``|y - y_f|``, whose area is the IAE, up to where 99.9 % of it is reached (with a margin).
+
+        The title gives the worst load's exact IAE against the level: the bound is on an area,
+        not on a curve, so no sample is shaded.
+        """
+        if spec.delay > 0.0:
+            return ()
+        curves, values, end = [], [], 0.0
+        for ld in loads:
+            r = self.response(spec, design, ld)
+            if not r.stable or r.t.size < 2:
+                continue
+            e = np.abs(r.y - r.final)
+            area = np.concatenate([[0.0], np.cumsum(0.5 * (e[1:] + e[:-1]) * np.diff(r.t))])
+            end = max(end, 1.5 * float(r.t[min(int(np.searchsorted(area, 0.999 * area[-1])), r.t.size - 1)]))
+            curves.append(Curve(load_label(ld), r.t, e))
+            values.append(self.metric(r))
+        if not curves:
+            return ()
+        shown = tuple(Curve(c.label, c.x[c.x <= end], c.y[c.x <= end]) for c in curves)
+        title = (f"{self.label} {max(values):.4g} (limit {self.level:g} {self.unit}): the area of |y - y_f|, "
+                 "unit reference step")
+        return (GoalView(f"goal_{self.key}", title, "time [s]", "|y - y_f| [N m per N m]", shown, None,
+                         self.sense, kind="time"),)
 
     def exchange(self, x: ExchangeContext) -> None:
         restarted = self.restart_followers(x, self.zeros)
