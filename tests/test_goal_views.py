@@ -15,8 +15,10 @@ from seaopt.goals.context import Scenario
 from seaopt.goals.margins import DelayMargin, GainMargin, PhaseMargin
 from seaopt.goals.poles import DampingMin, DecayRateMin
 from seaopt.goals.sensitivity import DiskMargin, SensitivityPeak
+from seaopt.goals.step import SettlingTime
 from seaopt.goals.view import GoalView
 from seaopt.loop.metrics import scenario_metrics
+from seaopt.loop.step import step_response
 
 SPEC = load_problem("problems/paper.toml").spec()
 DESIGN = Design(Kp=4.6234, Kd=0.0237694, wc=542.253)
@@ -219,3 +221,16 @@ def test_new_views_render_with_legend_bound_and_red_marks(goal, design, violated
         assert (bool(red_marks) or shaded > 0) == any(v)
         path = save(fig, tmp_path / f"{view.name}_{g.level:g}.png")
         assert path.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(("design", "violated"), [(Design(Kp=1.0, Kd=0.015, wc=50.0), True),
+                                                  (DESIGN, False)])
+def test_settling_view_flags_a_response_still_below_the_band(design, violated):
+    """A slow rise never exceeds y_f but is outside the 2 % band after T_s: |y / y_f - 1| shows both sides
+    of the band (the upper side alone, y / y_f <= 1.02, missed it)."""
+    goal = SettlingTime(0.035)
+    (view,) = goal.view(SPEC, design, (LOADS[0],))
+    r = step_response(SPEC, "H_ry", design, LOADS[0])
+    assert r.peak()[0] <= 1.02 * r.final  # never above the band
+    assert view.violated() is violated
+    assert (goal.metric(r) > goal.level) is violated

@@ -280,8 +280,15 @@ class SettlingTime(_BandGoal):
         return r.final, BAND * r.final
 
     def envelope(self, t: np.ndarray) -> np.ndarray | None:
-        # y / y_f inside 1 +- 2 % after the level: its upper side, unbounded before (shown as 2)
-        return np.where(t >= self.level, 1.0 + BAND, 2.0)
+        # |y / y_f - 1| <= 2 % after the level (both sides of the band at once), unbounded before
+        # (shown as 1)
+        return np.where(t >= self.level, BAND, 1.0)
+
+    def view_curve(self, r: StepResponse) -> np.ndarray:
+        return np.abs(r.y / r.final - 1.0)
+
+    def view_label(self) -> str:
+        return "|y / y_f - 1|"
 
     def offset(self, y: Any, chain: StepChain) -> Any:
         return y / chain.final - 1.0

@@ -153,6 +153,10 @@ class StepGoal(Goal):
         """The bound of :meth:`view`'s curves at times ``t`` [s] (``None``: no envelope)."""
         return None
 
+    def view_label(self) -> str:
+        """The y-axis label of :meth:`view`: what :meth:`view_curve` draws."""
+        return "y / y_f" if self.map_name == "H_ry" else "|y| [N m per N m]"
+
     def view_curve(self, r: StepResponse) -> np.ndarray:
         """What :meth:`view` draws: ``y / y_f`` for the reference step, ``|y|`` for the disturbance."""
         return r.y / r.final if self.map_name == "H_ry" else np.abs(r.y)
@@ -169,7 +173,7 @@ class StepGoal(Goal):
         t = np.linspace(0.0, end, 2001)
         bound = self.envelope(t)
         limit = None if bound is None else Curve("bound", t, bound)
-        what = "y / y_f" if self.map_name == "H_ry" else "|y| [N m per N m]"
+        what = self.view_label()
         step = "reference" if self.map_name == "H_ry" else "input-disturbance"
         title = f"{self.label} (limit {self.level:g} {self.unit}), unit {step} step"
         return (GoalView(f"goal_{self.key}", title, "time [s]", what, curves, limit, self.sense,
