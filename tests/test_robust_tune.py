@@ -198,3 +198,24 @@ def test_a_variant_is_held_to_the_load_friction_rule(paper):
     heavy = PlantVariant(dataclasses.replace(paper.plant, I_m=5.0), 0.0, "heavy rotor")
     with pytest.raises(ValidationError, match=r"uncertainty.variant\[0\]"):
         dataclasses.replace(slow, uncertainty=Uncertainty((heavy,)))
+
+
+def test_a_step_goal_on_the_corners_of_a_box_has_finite_rows():
+    """The corners' step polynomials lead with ``0 * s^7``: the guess raised (numpy's eigvals on inf) and
+    every step row of the NLP was nan at the start (IPOPT: Invalid_Number_Detected after 0 iterations)."""
+    from seaopt.tuning.guess import grid_guess
+    from seaopt.tuning.solve import Tuner, backed_off
+
+    base = load_problem(PROBLEMS / "paper_uncertain.toml")
+    box = dataclasses.replace(base, requirements=base.requirements.replace(overshoot_max_pct=2.0))
+    corners = box.uncertainty.with_variants(corner_variants(box.uncertainty.box))
+    work = dataclasses.replace(box, uncertainty=corners)
+    tuner = Tuner()
+    start = grid_guess(work, tuner.kd_of(work)).starts[0]
+    nlp, _ = tuner.nlp(work)
+    context = tuner.context(work, start)
+    x0 = nlp.start(context)
+    p = nlp.parameters(backed_off(work), nlp.start_samples(context))
+    g = np.asarray(nlp.functions["g"](x0, p)).ravel()
+    assert np.isfinite(x0).all() and np.isfinite(g).all()
+    assert any(b.name.startswith("plant1/overshoot_max_pct") for b in nlp.builder.rows)

@@ -32,6 +32,7 @@ from seaopt.loop.step import TAIL, StepResponse, step_polynomials, step_response
 from seaopt.loop.step_cx import StepChain, doubling_grid
 from seaopt.problem import load_problem
 from seaopt.references import PREVIOUS_DESIGN
+from seaopt.robust.robust_tune import corner_variants
 from seaopt.tuning.guess import grid_guess
 from seaopt.tuning.nlp import TuningNLP
 from seaopt.tuning.solve import Tuner
@@ -137,13 +138,19 @@ def test_step_polynomials_are_the_map(spec, name, load):  # spec: every loop of 
 
 PAPER = load_problem("problems/paper.toml")
 DESIGNS = [PREVIOUS_DESIGN, Design(Kp=10.0, Kd=0.036, wc=600.0), Design(Kp=0.5, Kd=0.01, wc=3.0)]
+_BOX = load_problem("problems/paper_uncertain.toml")
+#: a corner of a parameter box: its polynomials carry a structurally zero leading coefficient
+VARIANT = dataclasses.replace(_BOX, uncertainty=_BOX.uncertainty.with_variants(
+    corner_variants(_BOX.uncertainty.box))).variant_specs()[0]
+SPECS = pytest.mark.parametrize("spec", [PAPER.spec(), VARIANT], ids=["nominal", "variant"])
 
 
+@SPECS
 @pytest.mark.parametrize("load", LOADS[::2], ids=lambda ld: f"d_l={ld.d_l:g}")
 @pytest.mark.parametrize("name", ["H_ry", "H_dy"])
-def test_symbolic_chain_is_the_exact_response(name, load):
-    """The CasADi discretisation on the doubling grid and at parametric times, to 1e-10 of the step."""
-    spec = PAPER.spec()
+def test_symbolic_chain_is_the_exact_response(name, load, spec):
+    """The CasADi discretisation on the doubling grid and at parametric times, to 1e-10 of the step;
+    on a plant variant too, whose ``0 * s^7`` was a division by 0 (every row nan, IPOPT stopped)."""
     Kp, Kd, wc, I_l, t = (ca.SX.sym(s) for s in ("Kp", "Kd", "wc", "I_l", "t"))
     grid = doubling_grid(1.0, 1e5)
     chain = StepChain(spec, name, Kp, Kd, wc, I_l, load.d_l, grid)
@@ -321,8 +328,10 @@ def test_a_peak_time_starts_on_the_maximum_that_can_grow(load, design, expected)
     assert Overshoot(1.0).peak_start(r) == want
 
 
-def test_batch_step_is_the_exact_response():
-    spec, load = PAPER.spec(), Load(I_l=0.04)
+@SPECS
+def test_batch_step_is_the_exact_response(spec):
+    """Every design, a plant variant's too (its leading 0 made numpy's eigvals raise: a traceback)."""
+    load = Load(I_l=0.04)
     t = np.array([1e-3, 5e-3, 2e-2, 0.3])
     y, final = batch_step(spec, "H_ry", np.array([d.Kp for d in DESIGNS]), np.array([d.Kd for d in DESIGNS]),
                           np.array([d.wc for d in DESIGNS]), load, t)
