@@ -234,3 +234,14 @@ def test_settling_view_flags_a_response_still_below_the_band(design, violated):
     assert r.peak()[0] <= 1.02 * r.final  # never above the band
     assert view.violated() is violated
     assert (goal.metric(r) > goal.level) is violated
+
+
+@pytest.mark.parametrize("table", [{"overshoot_max_pct": 0.05}, {"settling_time_max_s": 0.035},
+                                   {"rise_time_max_s": 0.01}, {"disturbance_peak_max": 0.1},
+                                   {"disturbance_recovery_max_s": 0.01}])
+def test_a_step_view_titles_the_worst_exact_value(table):
+    """A 0.05 % overshoot cannot be seen at full scale: the title states the value against the level."""
+    (goal,) = [g for g in Requirements.from_table(table) if g.key in table]
+    (view,) = goal.view(SPEC, DESIGN, LOADS)
+    worst = max(goal.metric(goal.response(SPEC, DESIGN, ld)) for ld in LOADS)
+    assert f"{goal.label} {worst:.4g} {goal.unit} (limit {goal.level:g} {goal.unit})" in view.title

@@ -148,7 +148,7 @@ def test_the_view_draws_the_error_whose_area_is_the_iae():
     (view,) = IAE_MAX.view(PROBLEM.spec(), design, (LOAD,))
     r = step_response(PROBLEM.spec(), "H_ry", design, LOAD)
     (curve,) = view.curves
-    assert f"{r.iae():.4g}" in view.title and "limit 0.0061" in view.title
+    assert f"{r.iae():.4g} N m s/N m (limit 0.0061 N m s/N m)" in view.title
     assert_allclose(curve.y, np.abs(r.y - r.final)[:curve.y.size])
     # the knots' trapezoids are within 1e-3 of the exact area; the window holds at least 99.9 % of it
     assert 0.998 * r.iae() <= np.trapezoid(curve.y, curve.x) <= 1.001 * r.iae()

@@ -175,7 +175,8 @@ class StepGoal(Goal):
         limit = None if bound is None else Curve("bound", t, bound)
         what = self.view_label()
         step = "reference" if self.map_name == "H_ry" else "input-disturbance"
-        title = f"{self.label} (limit {self.level:g} {self.unit}), unit {step} step"
+        worst = max((self.metric(r) for _, r in responses if r.stable), default=math.nan)
+        title = f"{self.label} {worst:.4g} {self.unit} (limit {self.level:g} {self.unit}), unit {step} step"
         return (GoalView(f"goal_{self.key}", title, "time [s]", what, curves, limit, self.sense,
                          kind="time"),)
 

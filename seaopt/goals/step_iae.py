@@ -168,8 +168,8 @@ class IAE(StepGoal):
         if not curves:
             return ()
         shown = tuple(Curve(c.label, c.x[c.x <= end], c.y[c.x <= end]) for c in curves)
-        title = (f"{self.label} {max(values):.4g} (limit {self.level:g} {self.unit}): the area of |y - y_f|, "
-                 "unit reference step")
+        title = (f"{self.label} {max(values):.4g} {self.unit} (limit {self.level:g} {self.unit}): the area "
+                 "of |y - y_f|, unit reference step")
         return (GoalView(f"goal_{self.key}", title, "time [s]", "|y - y_f| [N m per N m]", shown, None,
                          self.sense, kind="time"),)
 
