@@ -8,7 +8,16 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from seaopt.loop.poly import Leading, polyadd, polymul, polyscale, polyval, real_coeffs, strip_origin
+from seaopt.loop.poly import (
+    Leading,
+    polyadd,
+    polymul,
+    polyscale,
+    polyval,
+    real_coeffs,
+    strip_leading,
+    strip_origin,
+)
 
 # Coefficient lists, highest power first; lengths 1..5 so that padding is exercised.
 POLYS = [
@@ -68,6 +77,16 @@ def test_polyval_on_scalar():
 def test_real_coeffs_strips_leading_exact_zeros():
     assert_allclose(real_coeffs([0.0, -0.0, 1.0, 0.0, 2.0]), [1.0, 0.0, 2.0], rtol=0.0, atol=0.0)
     assert_allclose(real_coeffs([0.0, 0.0]), [0.0], rtol=0.0, atol=0.0)
+
+
+def test_strip_leading_keeps_symbolic_coefficients_and_drops_exact_zeros():
+    import casadi as ca
+
+    k = ca.SX.sym("k")
+    assert strip_leading([0.0, -0.0, 2.0, 0.0]) == [2.0, 0.0]
+    assert strip_leading([0.0, 0.0]) == [0.0]  # the zero polynomial keeps one coefficient
+    assert [str(c) for c in strip_leading([ca.SX(0), k, 1.0])] == ["k", "1.0"]
+    assert len(strip_leading([k - k, k])) == 1  # structurally zero (CasADi simplifies k - k)
 
 
 def test_strip_origin_divides_by_s():

@@ -201,8 +201,9 @@ def test_a_variant_is_held_to_the_load_friction_rule(paper):
 
 
 def test_a_step_goal_on_the_corners_of_a_box_has_finite_rows():
-    """The corners' step polynomials lead with ``0 * s^7``: the guess raised (numpy's eigvals on inf) and
-    every step row of the NLP was nan at the start (IPOPT: Invalid_Number_Detected after 0 iterations)."""
+    """The corners' actuator polynomials lead with an exact 0, which made the step polynomials lead with
+    ``0 * s^7``: the guess raised (numpy's eigvals on inf) and every step row of the NLP was nan at the
+    start (IPOPT: Invalid_Number_Detected after 0 iterations)."""
     from seaopt.tuning.guess import grid_guess
     from seaopt.tuning.solve import Tuner, backed_off
 

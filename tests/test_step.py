@@ -139,7 +139,7 @@ def test_step_polynomials_are_the_map(spec, name, load):  # spec: every loop of 
 PAPER = load_problem("problems/paper.toml")
 DESIGNS = [PREVIOUS_DESIGN, Design(Kp=10.0, Kd=0.036, wc=600.0), Design(Kp=0.5, Kd=0.01, wc=3.0)]
 _BOX = load_problem("problems/paper_uncertain.toml")
-#: a corner of a parameter box: its polynomials carry a structurally zero leading coefficient
+#: a corner of a parameter box: its actuator's polynomials lead with an exact 0
 VARIANT = dataclasses.replace(_BOX, uncertainty=_BOX.uncertainty.with_variants(
     corner_variants(_BOX.uncertainty.box))).variant_specs()[0]
 SPECS = pytest.mark.parametrize("spec", [PAPER.spec(), VARIANT], ids=["nominal", "variant"])

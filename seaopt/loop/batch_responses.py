@@ -64,31 +64,16 @@ def batch_step(spec: LoopSpec, name: str, Kp: np.ndarray, Kd: np.ndarray, wc: np
 
     ``y(t) = y_f + sum_i Res_{lambda_i} H(s) e^{s t} / s`` for simple poles; for the gridded guess,
     which only ranks designs. Returns ``(y, final)``, shapes ``(designs, t)`` and ``(designs,)``;
-    rows of unstable designs are nan. A design whose denominator loses its leading coefficients
-    (exact zeros, e.g. ``K_p = 0`` on a plant variant) is evaluated with the lower degree; rows of
-    an improper or degenerate map are nan too.
+    rows of unstable designs are nan.
     """
     num, den = step_polynomials(spec, name, np.asarray(Kp, float), np.asarray(Kd, float),
                                 np.asarray(wc, float), load.I_l, load.d_l)
     size = np.asarray(Kp).size
     d = np.stack([np.broadcast_to(np.asarray(c, float), (size,)) for c in den], axis=1)
     b = np.stack([np.broadcast_to(np.asarray(c, float), (size,)) for c in num], axis=1)
-    b = np.concatenate([np.zeros((size, d.shape[1] - b.shape[1])), b], axis=1)
-    y, final = np.full((size, np.size(t)), math.nan), np.full(size, math.nan)
-    lost = np.argmax(d != 0.0, axis=1)  # leading exact zeros of each denominator
-    lost[~(d != 0.0).any(axis=1)] = d.shape[1]
-    finite = np.isfinite(d).all(axis=1) & np.isfinite(b).all(axis=1)
-    for k in np.unique(lost):
-        rows = (lost == k) & finite & ~(b[:, :k] != 0.0).any(axis=1)  # proper at the lower degree
-        if k < d.shape[1] - 1 and rows.any():
-            y[rows], final[rows] = _poles_residues(b[rows, k:], d[rows, k:], np.asarray(t, float))
-    return y, final
-
-
-def _poles_residues(b: np.ndarray, d: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`batch_step` for rows whose denominators ``d`` have a nonzero leading coefficient."""
-    b, d = b / d[:, :1], d / d[:, :1]
-    size, n = d.shape[0], d.shape[1] - 1
+    b = np.concatenate([np.zeros((size, d.shape[1] - b.shape[1])), b], axis=1) / d[:, :1]
+    d = d / d[:, :1]
+    n = d.shape[1] - 1
     comp = np.zeros((size, n, n))
     comp[:, 0, :] = -d[:, 1:]
     comp[:, np.arange(1, n), np.arange(n - 1)] = 1.0

@@ -13,7 +13,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["polymul", "polyadd", "polyscale", "polyval", "strip_origin", "real_coeffs", "Leading", "Rational"]
+__all__ = ["polymul", "polyadd", "polyscale", "polyval", "strip_origin", "strip_leading", "real_coeffs",
+           "Leading", "Rational"]
 
 Coeffs = list[Any]
 
@@ -66,6 +67,14 @@ def strip_origin(p: Sequence[Any]) -> Coeffs:
     if isinstance(last, (int, float, np.floating)) and last != 0.0:
         raise ValueError(f"polynomial has no root at the origin (constant term {last!r})")
     return list(p[:-1])
+
+
+def strip_leading(p: Sequence[Any]) -> Coeffs:
+    """``p`` without its leading exact zeros (numbers equal to 0, structurally zero CasADi expressions)."""
+    k = 0
+    while k < len(p) - 1 and _is_zero(p[k]):
+        k += 1
+    return list(p[k:])
 
 
 def real_coeffs(p: Sequence[Any]) -> np.ndarray:

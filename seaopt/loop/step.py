@@ -41,7 +41,7 @@ import numpy as np
 
 from .controller import Design
 from .model import Load
-from .poly import Coeffs, polyadd, polymul, polyscale, real_coeffs
+from .poly import Coeffs, polyadd, polymul, polyscale, real_coeffs, strip_leading
 from .responses import LoopSpec
 
 __all__ = ["STEP_MAPS", "TAIL", "ACTIVE", "PER_RADIAN", "step_polynomials", "realise", "StepResponse",
@@ -84,19 +84,21 @@ def step_polynomials(spec: LoopSpec, name: str, Kp: Any, Kd: Any, wc: Any, I_l: 
     if name not in STEP_MAPS:
         raise ValueError(f"no step response for map {name!r}; choose one of {', '.join(STEP_MAPS)}")
     act, nom, filt = spec.actuator, spec.nominal, spec.filt
-    tn, dn = list(nom.torque_num), list(nom.den)
+    # a plant variant's polynomials keep the nominal's length: a leading 0 * s^k would become a
+    # leading zero of the closed loop's denominator (a division by 0 in the realisations)
+    tn, dn = strip_leading(nom.torque_num), strip_leading(nom.den)
     nq, dq, sq = filt.num(wc), filt.den(wc), filt.complement_num(wc)
     cancel = d_l == 0.0 and filt.active  # 1 - Q and the free load's plant both vanish like s
     lin = [I_l, d_l]
     lin_c, sq_c = ([I_l], sq[:-1]) if cancel else (lin, sq)
-    dp = polyadd(polymul(act.den, lin), polyscale(act.velocity_num, -1.0))
+    dp = polyadd(polymul(strip_leading(act.den), lin), polyscale(strip_leading(act.velocity_num), -1.0))
     inner = polyadd(polymul(nq, dn), polymul([Kd, Kp], dq, tn))
     gain = [spec.lam + Kp]
     if tuple(act.torque_num) == tuple(nom.torque_num):  # N_p = N_n (I_l s + d_l): N_n cancels
         den = polyadd(polymul(sq_c, dp), polymul(lin_c, inner))
         num = polymul(gain, lin_c, dq, tn) if name == "H_ry" else polymul(sq_c, lin, tn)
     else:
-        ta = list(act.torque_num)
+        ta = strip_leading(act.torque_num)
         den = polyadd(polymul(sq_c, dp, tn), polymul(ta, lin_c, inner))
         num = polymul(gain, ta, lin_c, dq, tn) if name == "H_ry" else polymul(sq_c, ta, lin, tn)
     return num, den

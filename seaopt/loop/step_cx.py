@@ -106,18 +106,6 @@ def _taylor_apply(X: ca.SX, v: ca.SX, degree: int = TAYLOR) -> ca.SX:
     return acc
 
 
-def _structural(coeffs: list[Any]) -> list[Any]:
-    """``coeffs`` without their structurally zero leading entries.
-
-    A plant variant's polynomials can carry a leading ``0 * s^k`` (its actuator's numerators keep
-    the nominal's length), which would divide the realisation by 0.
-    """
-    k = 0
-    while k < len(coeffs) - 1 and ca.SX(coeffs[k]).is_zero():
-        k += 1
-    return list(coeffs[k:])
-
-
 class StepChain:
     """The symbolic step response of one map at one load on a :class:`DoublingGrid`.
 
@@ -146,9 +134,7 @@ class StepChain:
 
     def __init__(self, spec: LoopSpec, name: str, Kp: Any, Kd: Any, wc: Any, I_l: Any, d_l: float,
                  grid: DoublingGrid) -> None:
-        num, den = (_structural(c) for c in step_polynomials(spec, name, Kp, Kd, wc, I_l, d_l))
-        if len(num) > len(den):
-            raise ValueError(f"{name} is improper on this loop: no step response")
+        num, den = step_polynomials(spec, name, Kp, Kd, wc, I_l, d_l)
         n = len(den) - 1
         a = [c / den[0] for c in den]
         b = [0.0] * (len(den) - len(num)) + [c / den[0] for c in num]
