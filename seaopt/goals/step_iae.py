@@ -67,13 +67,18 @@ class IAE(StepGoal):
         (rounding-sized in the tail) change the IAE by less than its check tolerance, and their zeros
         cannot be followed.
         """
+        return self.zeros_and_next(r)[0]
+
+    def zeros_and_next(self, r: StepResponse) -> tuple[list[float], float | None]:
+        """:meth:`zeros`, and the first zero of ``y - y_f`` after them [s] (``None``: there is none)."""
         if not r.stable:
-            return []
-        zeros = r.crossings(r.final)[:self.followers]
-        q = np.array([0.0, *(r.at(z)[2] for z in zeros), r.q_inf])
+            return [], None
+        crossings = r.crossings(r.final)
+        q = np.array([0.0, *(r.at(z)[2] for z in crossings[:self.followers]), r.q_inf])
         lobes = np.abs(np.diff(q))
         small = np.flatnonzero(lobes[1:] < SMALL * np.sum(lobes))
-        return zeros[:int(small[0]) if small.size else len(zeros)]
+        kept = int(small[0]) if small.size else min(len(crossings), self.followers)
+        return crossings[:kept], (crossings[kept] if kept < len(crossings) else None)
 
     def pattern(self, r: StepResponse) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Rows of the samples ``{key}:on``, ``{key}:scale`` and ``{key}:tail`` for the response ``r``.
@@ -84,14 +89,13 @@ class IAE(StepGoal):
         them (a slow creep after the ripples), else 1.
         """
         m = self.followers
-        zeros = self.zeros(r)
+        zeros, after = self.zeros_and_next(r)
         scale = np.ones(m)
         scale[:len(zeros)] = [max(abs(r.at(z)[1] * z), 1e-300) for z in zeros]
         flip = 1.0
         if r.stable:
-            after = [z for z in r.crossings(r.final) if not zeros or z > zeros[-1]]
             q_last = r.at(zeros[-1])[2] if zeros else 0.0
-            first = (r.at(after[0])[2] if after else r.q_inf) - q_last
+            first = (r.at(after)[2] if after is not None else r.q_inf) - q_last
             flip = 2.0 if first * (r.q_inf - q_last) < 0.0 else 1.0
         return np.where(np.arange(m) < len(zeros), 2.0, 1.0), scale, np.array([flip])
 
