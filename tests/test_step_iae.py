@@ -16,6 +16,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from seaopt.goals.sampling import Samples
+from seaopt.goals.step_iae import SMALL
 from seaopt.loop.controller import Design
 from seaopt.loop.model import Load
 from seaopt.loop.step import step_response
@@ -69,10 +70,11 @@ def _model(nlp, goal, design, zeros=None, pattern=None):
 
 @pytest.mark.parametrize("design", DAMPED)
 def test_the_bound_is_the_iae_with_the_followers_on_the_zeros(free, design):
-    """Exact to rounding (measured 8e-10) where the followers hold every lobe above SMALL."""
+    """Exact but for the lobes below SMALL that count as one (loss at most twice their sum, a few SMALL
+    here: measured up to 7.6e-10); never above the IAE beyond rounding."""
     model, r = _model(*free, design)
     assert len(r.crossings(r.final)) >= 1
-    assert_allclose(model, r.iae(), rtol=ROUND)
+    assert r.iae() * (1.0 - 4.0 * SMALL) <= model <= r.iae() * (1.0 + ROUND)
 
 
 @pytest.mark.parametrize(("design", "loss"), OSCILLATING)
@@ -113,8 +115,9 @@ def test_the_iae_solves_once_with_its_followers_on_the_zeros():
     assert_allclose(r.iae(), IAE_MAX.nlp_level(), rtol=5e-8)
     zero = r.crossings(r.final)[0]
     z = float(np.exp(solved.raw.x[nlp.builder.x_index("iae_max:log_t")][0]))
-    slope = abs(r.at(zero)[1])
-    assert abs(z - zero) <= 2e-8 / slope  # |y - y_f| <= STATIONARY (+ IPOPT's 1e-8) at the follower
+    # |y - y_f| <= (STATIONARY + IPOPT's 1e-8) times the start design's |y' z|: the offset over the slope
+    scale = float(solved.samples["iae_max:scale"][0, 0])
+    assert abs(z - zero) <= 2e-8 * scale / abs(r.at(zero)[1])  # bound 4.7e-10 s, measured 4e-14
 
 
 def test_parked_followers_are_put_on_the_zeros_by_the_exchange():
