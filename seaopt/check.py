@@ -184,7 +184,7 @@ def cross_check(
         s = Scenario(spec, design, load, m)
         rtol = data_rtol(spec, load)
         comps += [compare(g.key, load.I_l, float(g.exact(s)), float(g.control(c)),
-                          _on_data(g.tolerance, rtol) if g.on_data else g.tolerance) for g in goals]
+                          _on_data(g.agreement(c), rtol) if g.on_data else g.agreement(c)) for g in goals]
     ratio = max(
         (c.discrepancy / c.tolerance if c.tolerance > 0 else (0.0 if c.agrees else math.inf)) for c in comps
     )

@@ -21,6 +21,7 @@ from numpy.testing import assert_allclose
 from scipy.optimize import brentq
 
 from seaopt.errors import ValidationError
+from seaopt.evaluate import evaluate
 from seaopt.goals.step import IAE, Overshoot
 from seaopt.goals.step_base import STATIONARY, lively_maximum
 from seaopt.goals.step_control import ControlStep
@@ -371,3 +372,22 @@ def test_iae_needs_viscous_loads_and_step_goals_no_delay():
                                   requirements=PAPER.requirements.replace(overshoot_max_pct=5.0))
     with pytest.raises(ValidationError, match="loop_delay_s"):
         TuningNLP(problem, "rule", Tuner().fit(problem))
+
+
+SLOW_TAIL = Design(Kp=0.0, Kd=0.0, wc=1e-3)  # swings to ~1.7e4 y_f, then crosses the band on a 1000 s tail
+
+
+@pytest.mark.parametrize("design", [SLOW_TAIL, PREVIOUS_DESIGN, Design(Kp=1.0, Kd=0.01, wc=10.0)],
+                         ids=["slow tail", "previous", "slow DOB"])
+@pytest.mark.parametrize("key", ["settling_time_max_s", "disturbance_recovery_max_s"])
+def test_a_last_exit_agrees_within_what_the_route_resolves(design, key):
+    """python-control's last exit moves by its y error over the slope there: on the slow tail the two
+    routes were 3.3 ms apart at T_s = 2766 s, against a fixed 1e-6 of T_s (a false disagreement).
+    On ordinary responses the tolerance stays within 1e-5 of T_s."""
+    problem = dataclasses.replace(load_problem("problems/paper_step.toml"),
+                                  requirements=PAPER.requirements.replace(**{key: 0.035}))
+    check = evaluate(problem, design).check
+    (c,) = [c for c in check.comparisons if c.metric == key]
+    assert c.agrees, c
+    if design != SLOW_TAIL:
+        assert c.tolerance <= 1e-5 * max(c.seaopt, 1e-3)

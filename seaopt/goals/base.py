@@ -195,6 +195,14 @@ class Goal:
         """The same metric through python-control (an independent route)."""
         raise NotImplementedError
 
+    def agreement(self, c: ControlScenario) -> tuple[float, float]:
+        """``(rtol, atol)`` within which :meth:`control` must agree with :meth:`exact` at ``c``.
+
+        :attr:`tolerance`, unless the python-control route's accuracy at this design calls for
+        more (a goal whose value is ill-conditioned there overrides this).
+        """
+        return self.tolerance
+
     def sampled(self, b: GuessBatch, load: Any) -> np.ndarray:
         """The metric of every design of a batch on a grid (vectorised; ranks designs only)."""
         raise NotImplementedError

@@ -65,6 +65,7 @@ from ..loop.step_cx import StepChain
 from .base import Goal
 from .batch import GuessBatch
 from .context import ExchangeContext, RowBuilder, StartContext
+from .control import ControlScenario
 from .step_base import (
     BAND,
     RELAX,
@@ -75,7 +76,7 @@ from .step_base import (
     last_exit,
     lively_maximum,
 )
-from .step_control import ControlStep
+from .step_control import Y_ERROR, ControlStep
 from .step_iae import IAE
 
 __all__ = ["Overshoot", "RiseTime", "SettlingTime", "IAE", "DisturbancePeak", "DisturbanceRecovery",
@@ -242,6 +243,27 @@ class _BandGoal(StepGoal):
                 lbg[index] = 0.0 if level < times[-1] else -math.inf
 
         b.on_rows(before_level)
+
+    def agreement(self, c: ControlScenario) -> tuple[float, float]:
+        """The tolerance, widened where the last exit is ill-conditioned.
+
+        A time found as a crossing moves by the route's error in ``y`` over the slope there:
+        :data:`~seaopt.goals.step_control.Y_ERROR` of the largest excursion ``max |y - centre|``
+        over ``|y'(T_s)|``. That is below ``rtol T_s`` for an ordinary response, but not for one
+        that crosses the band on a slow tail after a swing of many band widths (e.g. ``K_p = K_d =
+        0``, ``w_c = 1e-3``: ``T_s = 2766 s``, the two routes 3.3 ms apart).
+        """
+        rtol, atol = self.tolerance
+        cs = self.control_step(c)
+        if cs is None or not cs.stable or cs.t.size < 2:
+            return rtol, atol
+        centre, band = self.centre_band(cs)
+        end = cs.last_outside(centre, band) if band > 0.0 else math.nan
+        if not (math.isfinite(end) and end > 0.0):
+            return rtol, atol
+        slope = abs(float(np.interp(end, cs.t, cs.dy)))
+        size = float(np.max(np.abs(cs.y - centre)))
+        return rtol, max(atol, Y_ERROR * size / slope) if slope > 0.0 else math.inf
 
     def excursion(self, r: StepResponse) -> np.ndarray:
         """``|y - centre| / band`` at the knots: what the goal bounds by 1 after its level."""

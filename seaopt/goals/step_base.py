@@ -133,16 +133,21 @@ class StepGoal(Goal):
         return float(self.metric(self.response(s.spec, s.design, s.load)))
 
     def control(self, c: ControlScenario) -> float:
+        cs = self.control_step(c)
+        return math.nan if cs is None else float(self.metric(cs))
+
+    def control_step(self, c: ControlScenario) -> ControlStep | None:
+        """python-control's response of this goal's map at ``c`` (``None`` with a loop delay), cached."""
         if c.spec.delay > 0.0:
-            return math.nan
+            return None
         inp = _INPUT[self.map_name]
         origin = expected_origin_poles(c.load, c.spec.filt.active)
         final = c.dc("y", inp)
         # a final value within the DC estimate's error of 0 is 0 (e.g. PD only, free load): the
         # exact route's limit is exactly 0 there, and metrics relative to it do not exist
         final = 0.0 if abs(final) <= DC_ZERO else final
-        cs = c.cached(f"step:{self.map_name}", lambda: ControlStep(c.closed_loop(), "y", inp, final, origin))
-        return float(self.metric(cs))
+        return c.cached(f"step:{self.map_name}",
+                        lambda: ControlStep(c.closed_loop(), "y", inp, final, origin))
 
     def batch(self, b: GuessBatch, load: Any) -> tuple[np.ndarray, np.ndarray]:
         """``(y, y_f)`` of every design of the batch on :data:`GUESS_TIMES` (cached per map and load)."""

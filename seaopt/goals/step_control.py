@@ -29,12 +29,15 @@ from ..loop.sampled import split_origin
 if TYPE_CHECKING:  # python-control loads where it is used
     import control as ct
 
-__all__ = ["PER_RADIAN", "DECAY", "ControlStep"]
+__all__ = ["PER_RADIAN", "DECAY", "Y_ERROR", "ControlStep"]
 
 #: samples per radian of the fastest mode still present
 PER_RADIAN = 32
 #: a mode counts as gone after ``DECAY / sigma`` (``e^-30 ~ 1e-13``)
 DECAY = 30.0
+#: the route's error in ``y`` relative to the largest excursion: 30 times the interpolant's bound
+#: (``3e-9``, above), as the goals' rtol of 1e-6 has to spare
+Y_ERROR = 1e-7
 
 
 def _cubic(y0: float, y1: float, d0: float, d1: float, h: float) -> np.ndarray:
