@@ -6,16 +6,20 @@ The scripts run as ``python benchmarks/<name>.py``, so this file, beside them, i
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import platform
 import subprocess
+import time
 from pathlib import Path
 from typing import Any
 
 import casadi
 import numpy as np
 import scipy
+
+from seaopt import Load, load_problem
 
 __all__ = ["machine", "git_state", "jsonable", "md_table"]
 
@@ -68,3 +72,36 @@ def md_table(headers: list[str], rows: list[list[Any]]) -> str:
     lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
     return "\n".join(lines)
+
+
+#: each step goal alone on the paper problem at one load, at a level where it binds (the cases of
+#: tests/test_goals.py): ``(goal, load (I_l [kg m^2], d_l [N m s/rad]), levels)``
+STEP_CASES: tuple[tuple[str, tuple[float, float], dict[str, Any]], ...] = (
+    ("overshoot_max_pct", (1.5874, 0.0), {"overshoot_max_pct": 2.0}),
+    ("rise_time_max_s", (1.5874, 0.0), {"rise_time_max_s": 0.0049, "effort_max_db": None}),
+    ("settling_time_max_s", (1.5874, 0.0), {"settling_time_max_s": 0.02}),
+    ("iae_max", (0.04, 0.5), {"iae_max": 0.0061, "effort_max_db": None}),
+    ("disturbance_peak_max", (0.04, 0.0), {"disturbance_peak_max": 0.0372, "effort_max_db": None}),
+    ("disturbance_recovery_max_s", (0.04, 0.0),
+     {"disturbance_recovery_max_s": 0.00836, "effort_max_db": None}),
+)
+
+
+def step_case(goal: str, load: tuple[float, float], levels: dict[str, Any]) -> Any:
+    """The paper problem at one load with ``levels`` (one of :data:`STEP_CASES`)."""
+    paper = load_problem(HERE.parent / "problems" / "paper.toml")
+    ld = Load(I_l=load[0], d_l=load[1])
+    return dataclasses.replace(paper, name=f"paper_{goal}", loads=(ld,),
+                               requirements=paper.requirements.replace(**levels),
+                               objective=dataclasses.replace(paper.objective, design_load=ld))
+
+
+def warm_tunes(tuner: Any, problem: Any, repeats: int) -> tuple[list[float], list[float], Any]:
+    """``repeats`` tunes on ``tuner`` (its NLP built): walls [s], IPOPT shares [s], the last result."""
+    walls, ipopt, result = [], [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        result = tuner.tune(problem)
+        walls.append(time.perf_counter() - t0)
+        ipopt.append(result.solver.solve_s)
+    return walls, ipopt, result

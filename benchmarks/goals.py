@@ -16,7 +16,6 @@ Writes ``goals.json`` and ``goals.md`` to ``--out``. Not a timed test.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import statistics
 import sys
@@ -24,23 +23,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-from _common import HERE, jsonable, machine, md_table
+from _common import HERE, STEP_CASES, jsonable, machine, md_table, step_case, warm_tunes
 
-from seaopt import Load, Tuner, load_problem
+from seaopt import Tuner, load_problem
 
 ROOT = HERE.parent
 
-#: each step goal alone on the paper problem at one load, at a level where it binds (the cases of
-#: tests/test_goals.py): ``(goal, load (I_l [kg m^2], d_l [N m s/rad]), levels)``
-STEP_CASES: tuple[tuple[str, tuple[float, float], dict[str, Any]], ...] = (
-    ("overshoot_max_pct", (1.5874, 0.0), {"overshoot_max_pct": 2.0}),
-    ("rise_time_max_s", (1.5874, 0.0), {"rise_time_max_s": 0.0049, "effort_max_db": None}),
-    ("settling_time_max_s", (1.5874, 0.0), {"settling_time_max_s": 0.02}),
-    ("iae_max", (0.04, 0.5), {"iae_max": 0.0061, "effort_max_db": None}),
-    ("disturbance_peak_max", (0.04, 0.0), {"disturbance_peak_max": 0.0372, "effort_max_db": None}),
-    ("disturbance_recovery_max_s", (0.04, 0.0),
-     {"disturbance_recovery_max_s": 0.00836, "effort_max_db": None}),
-)
 
 
 def _goals(problem: Any) -> str:
@@ -60,27 +48,13 @@ def bench(path: Path, repeats: int) -> dict[str, Any]:
     return bench_problem(load_problem(path), str(path.relative_to(ROOT)), repeats)
 
 
-def step_case(goal: str, load: tuple[float, float], levels: dict[str, Any]) -> Any:
-    """The paper problem at one load with ``levels`` (one of :data:`STEP_CASES`)."""
-    paper = load_problem(ROOT / "problems" / "paper.toml")
-    ld = Load(I_l=load[0], d_l=load[1])
-    return dataclasses.replace(paper, name=f"paper_{goal}", loads=(ld,),
-                               requirements=paper.requirements.replace(**levels),
-                               objective=dataclasses.replace(paper.objective, design_load=ld))
-
-
 def bench_problem(problem: Any, label: str, repeats: int) -> dict[str, Any]:
     """A cold tune of ``problem`` (with the build), then ``repeats`` warm ones."""
     tuner = Tuner()
     t0 = time.perf_counter()
     first = tuner.tune(problem)
     cold = time.perf_counter() - t0
-    walls, ipopt = [], []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        again = tuner.tune(problem)
-        walls.append(time.perf_counter() - t0)
-        ipopt.append(again.solver.solve_s)
+    walls, ipopt, again = warm_tunes(tuner, problem, repeats)
     d = again.design
     return {
         "problem": problem.name, "file": label, "goals": _goals(problem),
@@ -89,30 +63,38 @@ def bench_problem(problem: Any, label: str, repeats: int) -> dict[str, Any]:
         "binding": [b.key for b in again.binding], "design": {"Kp": d.Kp, "Kd": d.Kd, "wc": d.wc},
         "build_s": first.solver.build_s, "cold_s": cold, "solves": again.solver.solves,
         "ipopt_ms": 1e3 * statistics.median(ipopt), "tune_ms": 1e3 * statistics.median(walls),
+        "ipopt_range_ms": [1e3 * min(ipopt), 1e3 * max(ipopt)], "iterations": again.solver.iterations,
         "same_design": first.design == again.design,
     }
+
+
+def _ipopt(r: dict[str, Any]) -> str:
+    """The median IPOPT share and, beside it, the fastest and slowest repeat [ms]."""
+    lo, hi = r["ipopt_range_ms"]
+    return f"{r['ipopt_ms']:.1f} ({lo:.0f}-{hi:.0f})"
 
 
 def markdown(rows: list[dict[str, Any]], steps: list[dict[str, Any]], meta: dict[str, Any]) -> str:
     table = md_table(
         ["problem", "goals (hard; soft)", "status", "objective", "binding", "K_p", "K_d [s]", "w_c [rad/s]",
-         "build [s]", "IPOPT [ms]", "verified design [ms]"],
+         "build [s]", "IPOPT [ms] (range)", "verified design [ms]"],
         [[f"`{r['file']}`", r["goals"], r["status"], f"{r['objective']:.4g}", ", ".join(r["binding"]) or "-",
           f"{r['design']['Kp']:.4g}", f"{r['design']['Kd']:.4g}", f"{r['design']['wc']:.4g}",
-          f"{r['build_s']:.2f}", f"{r['ipopt_ms']:.1f}", f"{r['tune_ms']:.0f}"] for r in rows])
+          f"{r['build_s']:.2f}", _ipopt(r), f"{r['tune_ms']:.0f}"] for r in rows])
     parts = [
         "## The paper problem under each goal", "",
         "Each problem tuned once to build its NLP, then re-solved on the built NLP (median of "
-        f"{meta['repeats']}): IPOPT's share, and a whole verified design (gridded guess, IPOPT, exact check, "
-        "python-control cross-check). Objective: report eq. 14 [s/rad], or with soft goals the worst "
-        "normalised soft goal (<= 1: met).", "", table, ""]
+        f"{meta['repeats']}): IPOPT's share (in brackets its fastest and slowest repeat: the same "
+        "iterations, so the spread is the machine's), and a whole verified design (gridded guess, IPOPT, "
+        "exact check, python-control cross-check). Objective: report eq. 14 [s/rad], or with soft goals "
+        "the worst normalised soft goal (<= 1: met).", "", table, ""]
     if steps:
         step_table = md_table(
-            ["step goal", "load", "status", "binding", "K_p", "w_c [rad/s]", "solves", "IPOPT [ms]",
-             "verified design [ms]"],
+            ["step goal", "load", "status", "binding", "K_p", "w_c [rad/s]", "solves", "iterations",
+             "IPOPT [ms] (range)", "verified design [ms]"],
             [[r["file"], r["load"], r["status"], ", ".join(r["binding"]) or "-", f"{r['design']['Kp']:.4g}",
-              f"{r['design']['wc']:.4g}", str(r["solves"]), f"{r['ipopt_ms']:.1f}", f"{r['tune_ms']:.0f}"]
-             for r in steps])
+              f"{r['design']['wc']:.4g}", str(r["solves"]), str(r["iterations"]), _ipopt(r),
+              f"{r['tune_ms']:.0f}"] for r in steps])
         parts += ["## Each step goal alone at one load", "",
                   "The paper problem at one load with one step goal at a level where it binds (the cases of "
                   "`tests/test_goals.py`), measured as above; the step goals' target is a solve under 50 ms.",

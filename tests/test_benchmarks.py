@@ -26,6 +26,7 @@ OUTPUTS = {
     "goals": ("goals.md", "goals.json"),
     "robust": ("robust.md", "robust.json"),
     "pipeline": ("pipeline.md", "pipeline.json"),
+    "threads": ("threads.md", "threads.json"),
 }
 
 
@@ -76,6 +77,9 @@ def test_quick_run(name, load, tmp_path, capsys):
         assert paper["guesses_per_warm_tune"] == 0.0 and paper["solves_per_tune"] >= 1
         assert paper["baseline"]["evaluations"] > 0
         assert all(paper["phases_ms"][k] > 0.0 for k in ("guess", "solve", "exact", "cross_check"))
+    if name == "threads":
+        (paper,) = data["problems"]
+        assert paper["default"]["tune_ms"] > 0.0 and paper["one thread"]["tune_ms"] > 0.0
     if name == "scaling":
         assert [s["kind"] for s in data["sweeps"]] == ["points", "loads"]
     if name == "sweep":

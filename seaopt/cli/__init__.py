@@ -42,6 +42,7 @@ from .simulate import (
     simulate_cost,
     simulate_limits,
 )
+from .threads import single_blas_thread
 
 __all__ = [
     "main",
@@ -83,7 +84,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (:data:`EXIT_STATUS`; bad input: 2 and a one-line message)."""
     try:
         args = build_parser().parse_args(argv)
-        with Progress(quiet=args.quiet or getattr(args, "json", False)) as progress:
+        with Progress(quiet=args.quiet or getattr(args, "json", False)) as progress, single_blas_thread():
             return COMMANDS[args.command](args, progress)
     except SeaoptError as err:
         print(f"seaopt: error: {err}", file=sys.stderr)
