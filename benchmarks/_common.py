@@ -21,7 +21,7 @@ import scipy
 
 from seaopt import Load, load_problem
 
-__all__ = ["machine", "git_state", "jsonable", "md_table"]
+__all__ = ["machine", "git_state", "jsonable", "md_table", "STEP_CASES", "step_case", "warm_tunes"]
 
 HERE = Path(__file__).resolve().parent
 

@@ -90,8 +90,8 @@ def markdown(rows: list[dict[str, Any]], steps: list[dict[str, Any]], meta: dict
         "the worst normalised soft goal (<= 1: met).", "", table, ""]
     if steps:
         step_table = md_table(
-            ["step goal", "load", "status", "binding", "K_p", "w_c [rad/s]", "solves", "iterations",
-             "IPOPT [ms] (range)", "verified design [ms]"],
+            ["step goal", "load", "status", "binding", "K_p", "w_c [rad/s]", "solves",
+             "last solve's iterations", "IPOPT [ms] (range)", "verified design [ms]"],
             [[r["file"], r["load"], r["status"], ", ".join(r["binding"]) or "-", f"{r['design']['Kp']:.4g}",
               f"{r['design']['wc']:.4g}", str(r["solves"]), str(r["iterations"]), _ipopt(r),
               f"{r['tune_ms']:.0f}"] for r in steps])

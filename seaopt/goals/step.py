@@ -255,14 +255,11 @@ class _BandGoal(StepGoal):
         """
         rtol, atol = self.tolerance
         cs = self.control_step(c)
-        if cs is None or not cs.stable or cs.t.size < 2:
-            return rtol, atol
-        centre, band = self.centre_band(cs)
-        end = cs.last_outside(centre, band) if band > 0.0 else math.nan
-        if not (math.isfinite(end) and end > 0.0):
+        end = math.nan if cs is None else self.metric(cs)  # the last exit :meth:`control` compares
+        if cs is None or not (math.isfinite(end) and end > 0.0):
             return rtol, atol
         slope = abs(float(np.interp(end, cs.t, cs.dy)))
-        size = float(np.max(np.abs(cs.y - centre)))
+        size = float(np.max(np.abs(cs.y - self.centre_band(cs)[0])))
         return rtol, max(atol, Y_ERROR * size / slope) if slope > 0.0 else math.inf
 
     def excursion(self, r: StepResponse) -> np.ndarray:
