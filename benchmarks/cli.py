@@ -18,7 +18,7 @@ Every measurement is a fresh Python process (imports are what a user pays each t
   is one beside this Python, else ``python -m seaopt.cli``;
 - phases: one more process that imports, then runs the steps of :meth:`seaopt.Tuner.tune` one by
   one under timers (imports in the order the CLI pays them, the damping fit, the gridded guess, the
-  NLP build, the start and IPOPT solve, the exact metrics and the python-control cross-check).
+  NLP build, the start and the solve, the exact metrics and the python-control cross-check).
 
 The table gives the median, minimum and maximum over ``--repeats`` runs of each; the phases do not
 include interpreter start and exit, which ``interpreter`` measures. The processes run with Python's
@@ -80,9 +80,9 @@ def phases(problem_path: str) -> dict[str, float]:
     guess = grid_guess(problem, tuner.kd_of(problem))
     lap("gridded guess")
     nlp, _ = tuner.nlp(problem)
-    lap("build NLP (first nlpsol loads IPOPT)")
+    lap("build NLP (the first nlpsol loads the solver libraries)")
     raw = nlp.solve(tuner.start(nlp, problem, guess.starts[0]), backed_off(problem))
-    lap("start + IPOPT solve")
+    lap("start + solve")
     ev = evaluate(problem, Kp=raw.Kp, Kd=raw.Kd, wc=raw.wc, check=False)
     lap("exact metrics")
     agrees = cross_check(problem.spec(), ev.design, problem.loads, ev.scenarios).agrees

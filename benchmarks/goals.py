@@ -3,8 +3,10 @@
 For every ``problems/paper*.toml`` without a parameter box (``benchmarks/robust.py`` has those)
 the problem is tuned twice with one :class:`seaopt.Tuner`: the first call builds the NLP (its
 build time is reported), the second re-solves the built NLP with the same parameters, so its
-times are what a user pays per design once the problem is built: IPOPT's share, and the whole
-``tune`` (gridded guess, IPOPT, exact check, python-control cross-check). A second table does the
+times are what a user pays per design once the problem is built: the NLP solver's share (seaopt's
+SQP, and beside it IPOPT alone, the solver before it, measured in the same run, repeats
+interleaved), and the whole ``tune`` (gridded guess, solves, exact check, python-control
+cross-check). A second table does the
 same for each step goal alone at one load, where it binds (:data:`STEP_CASES`, the generated goal
 tests' cases), for the step goals' target of a solve under 50 ms.
 Writes ``goals.json`` and ``goals.md`` to ``--out``. Not a timed test.
@@ -49,12 +51,18 @@ def bench(path: Path, repeats: int) -> dict[str, Any]:
 
 
 def bench_problem(problem: Any, label: str, repeats: int) -> dict[str, Any]:
-    """A cold tune of ``problem`` (with the build), then ``repeats`` warm ones."""
-    tuner = Tuner()
+    """A cold tune of ``problem`` (with the build), then ``repeats`` warm ones, and IPOPT's beside them."""
+    tuner, alone = Tuner(), Tuner(plugin="ipopt")
     t0 = time.perf_counter()
     first = tuner.tune(problem)
     cold = time.perf_counter() - t0
-    walls, ipopt, again = warm_tunes(tuner, problem, repeats)
+    alone.tune(problem)
+    walls, solves, ipopt = [], [], []
+    for _ in range(repeats):  # interleaved, so both see the same machine
+        w, s, again = warm_tunes(tuner, problem, 1)
+        walls += w
+        solves += s
+        ipopt += warm_tunes(alone, problem, 1)[1]
     d = again.design
     return {
         "problem": problem.name, "file": label, "goals": _goals(problem),
@@ -62,38 +70,47 @@ def bench_problem(problem: Any, label: str, repeats: int) -> dict[str, Any]:
         "objective_kind": "worst soft goal" if problem.requirements.soft else "report eq. 14 [s/rad]",
         "binding": [b.key for b in again.binding], "design": {"Kp": d.Kp, "Kd": d.Kd, "wc": d.wc},
         "build_s": first.solver.build_s, "cold_s": cold, "solves": again.solver.solves,
-        "ipopt_ms": 1e3 * statistics.median(ipopt), "tune_ms": 1e3 * statistics.median(walls),
-        "ipopt_range_ms": [1e3 * min(ipopt), 1e3 * max(ipopt)], "iterations": again.solver.iterations,
+        "solver": again.solver.name, "solve_ms": 1e3 * statistics.median(solves),
+        "solve_range_ms": [1e3 * min(solves), 1e3 * max(solves)], "ipopt_ms": 1e3 * statistics.median(ipopt),
+        "tune_ms": 1e3 * statistics.median(walls), "iterations": again.solver.iterations,
         "same_design": first.design == again.design,
     }
 
 
-def _ipopt(r: dict[str, Any]) -> str:
-    """The median IPOPT share and, beside it, the fastest and slowest repeat [ms]."""
-    lo, hi = r["ipopt_range_ms"]
-    return f"{r['ipopt_ms']:.1f} ({lo:.0f}-{hi:.0f})"
+def _solve(r: dict[str, Any]) -> str:
+    """The median solver share and, beside it, the fastest and slowest repeat [ms]."""
+    lo, hi = r["solve_range_ms"]
+    return f"{r['solve_ms']:.1f} ({lo:.0f}-{hi:.0f})"
+
+
+def _ratio(r: dict[str, Any]) -> str:
+    """IPOPT alone against seaopt's solver, and IPOPT's median [ms]."""
+    return f"{r['ipopt_ms'] / r['solve_ms']:.1f}x ({r['ipopt_ms']:.1f})"
 
 
 def markdown(rows: list[dict[str, Any]], steps: list[dict[str, Any]], meta: dict[str, Any]) -> str:
     table = md_table(
         ["problem", "goals (hard; soft)", "status", "objective", "binding", "K_p", "K_d [s]", "w_c [rad/s]",
-         "build [s]", "IPOPT [ms] (range)", "verified design [ms]"],
+         "build [s]", "solve [ms] (range)", "IPOPT alone: x slower (ms)", "verified design [ms]"],
         [[f"`{r['file']}`", r["goals"], r["status"], f"{r['objective']:.4g}", ", ".join(r["binding"]) or "-",
           f"{r['design']['Kp']:.4g}", f"{r['design']['Kd']:.4g}", f"{r['design']['wc']:.4g}",
-          f"{r['build_s']:.2f}", _ipopt(r), f"{r['tune_ms']:.0f}"] for r in rows])
+          f"{r['build_s']:.2f}", _solve(r), _ratio(r), f"{r['tune_ms']:.0f}"] for r in rows])
     parts = [
         "## The paper problem under each goal", "",
         "Each problem tuned once to build its NLP, then re-solved on the built NLP (median of "
-        f"{meta['repeats']}): IPOPT's share (in brackets its fastest and slowest repeat: the same "
-        "iterations, so the spread is the machine's), and a whole verified design (gridded guess, IPOPT, "
-        "exact check, python-control cross-check). Objective: report eq. 14 [s/rad], or with soft goals "
+        f"{meta['repeats']}): the solver's share (CasADi's SQP with qpOASES, IPOPT where it does not "
+        "converge; in brackets its fastest and slowest repeat: the same iterations, so the spread is the "
+        "machine's), IPOPT alone in the same run (how many times slower, and its median), and a whole "
+        "verified design (gridded guess, solves, exact check, python-control cross-check). Objective: "
+        "report eq. 14 [s/rad], or with soft goals "
         "the worst normalised soft goal (<= 1: met).", "", table, ""]
     if steps:
         step_table = md_table(
             ["step goal", "load", "status", "binding", "K_p", "w_c [rad/s]", "solves",
-             "last solve's iterations", "IPOPT [ms] (range)", "verified design [ms]"],
+             "last solve's iterations", "solve [ms] (range)", "IPOPT alone: x slower (ms)",
+             "verified design [ms]"],
             [[r["file"], r["load"], r["status"], ", ".join(r["binding"]) or "-", f"{r['design']['Kp']:.4g}",
-              f"{r['design']['wc']:.4g}", str(r["solves"]), str(r["iterations"]), _ipopt(r),
+              f"{r['design']['wc']:.4g}", str(r["solves"]), str(r["iterations"]), _solve(r), _ratio(r),
               f"{r['tune_ms']:.0f}"] for r in steps])
         parts += ["## Each step goal alone at one load", "",
                   "The paper problem at one load with one step goal at a level where it binds (the cases of "

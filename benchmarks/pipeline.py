@@ -7,10 +7,12 @@ Usage::
 For each problem one ``Tuner`` builds the NLP and wires the cross-check's block diagrams in a first
 ``tune`` (reported as the build); then, in one run and interleaved per repeat:
 
-- ``tune``      ``Tuner.tune(problem)``: gridded guess, IPOPT with its exchanges, the exact metrics
-                and the python-control cross-check; every phase timed inside the call;
+- ``tune``      ``Tuner.tune(problem)``: gridded guess, the NLP solves with their exchanges, the exact
+                metrics and the python-control cross-check; every phase timed inside the call;
 - ``warm``      ``Tuner.tune(problem, warm=design)`` from the last design (the guess is skipped);
-- ``solve``     one ``TuningNLP.solve`` from the guess's start (IPOPT alone, with its Python call);
+- ``solve``     one ``TuningNLP.solve`` from the guess's start (seaopt's solver, CasADi's SQP with
+                qpOASES, with its Python call);
+- ``ipopt``     the same solve with IPOPT alone (``plugin="ipopt"``, the solver before the SQP);
 - ``baseline``  what a script written in an afternoon does: scipy SLSQP over ``[K_p, w_c]`` with
                 finite differences, objective and goals sampled with vectorised numpy on the
                 problem's frequency grid (``seaopt.tuning.guess.landscape`` of one design: no CasADi,
@@ -179,6 +181,13 @@ def cross_check_parts(problem: TuningProblem, tuner: Tuner, design: Any, repeats
     return out
 
 
+def _callbacks(stats: dict[str, Any]) -> dict[str, Any]:
+    """Iterations and the wall time [ms] of each callback (and the SQP's QPs) of one solve."""
+    times = {k.removeprefix("t_wall_"): 1e3 * float(v) for k, v in stats.items()
+             if k.startswith("t_wall_") and float(v) > 0.0}
+    return {"iterations": int(stats.get("iter_count", -1)), **times}
+
+
 def _stats(xs: list[float]) -> dict[str, float]:
     return {"median_ms": 1e3 * statistics.median(xs), "min_ms": 1e3 * min(xs), "max_ms": 1e3 * max(xs)}
 
@@ -193,6 +202,7 @@ def bench(path: Path, repeats: int) -> dict[str, Any]:
     nlp, _ = tuner.nlp(problem)
     x0 = tuner.start(nlp, problem, grid_guess(problem, tuner.kd_of(problem)).best)
     backed = backed_off(problem)
+    ipopt = TuningNLP(problem, "rule", tuner.fit(problem), plugin="ipopt")
     runs: dict[str, list[float]] = defaultdict(list)
     per_tune: list[Phases] = []
     warm_phases = Phases()
@@ -207,16 +217,20 @@ def bench(path: Path, repeats: int) -> dict[str, Any]:
             t = time.perf_counter()
             warm = tuner.tune(problem, warm=result.design)
             runs["warm"].append(time.perf_counter() - t)
-        t = time.perf_counter()
-        nlp.solve(x0, backed, stated=problem)
-        runs["solve"].append(time.perf_counter() - t)
+        for key, solver in (("solve", nlp), ("ipopt", ipopt)):
+            t = time.perf_counter()
+            solver.solve(x0, backed, stated=problem)
+            runs[key].append(time.perf_counter() - t)
         kp, wc, seconds, n_eval = baseline(problem, tuner)
         runs["baseline"].append(seconds)
     base_ev = evaluate(problem, Kp=kp, Kd=max(float(tuner.kd_of(problem)(kp)), 0.0), wc=wc, check=False)
     per_call = {k: 1e3 * statistics.median(ph.seconds[k] for ph in per_tune) for k in PHASES}
-    nlp.solve(x0, backed, stated=problem)  # the solve whose callbacks are reported
-    ipopt = nlp.solver.stats()
-    n_x, n_g = nlp.solver.nnz_in("x0"), nlp.solver.nnz_in("lbg")
+    raw = nlp.solve(x0, backed, stated=problem)  # the solve whose callbacks are reported
+    function = nlp.solvers.function("ipopt" if raw.solver == "ipopt" else "sqpmethod")
+    stats = function.stats()
+    n_x, n_g = function.nnz_in("x0"), function.nnz_in("lbg")
+    ipopt.solve(x0, backed, stated=problem)
+    ipopt_stats = ipopt.solvers.function("ipopt").stats()
     return {
         "problem": path.stem, "build_s": build_s, "status": result.status, "warm_status": warm.status,
         "design": result.design.as_dict(), "objective": result.objective,
@@ -225,9 +239,8 @@ def bench(path: Path, repeats: int) -> dict[str, Any]:
         "phases_ms": per_call, "other_ms": 1e3 * statistics.median(runs["tune"]) - sum(per_call.values()),
         "solves_per_tune": statistics.median(ph.calls["solve"] for ph in per_tune),
         "guesses_per_warm_tune": warm_phases.calls["guess"] / repeats,
-        "ipopt": {"iterations": int(ipopt.get("iter_count", -1)), "n_x": n_x, "n_g": n_g,
-                  "per_iteration_floor_ms": ipopt_per_iteration(n_x, n_g),
-                  **{k: 1e3 * float(v) for k, v in ipopt.items() if k.startswith("t_wall_nlp")}},
+        "solver": {"name": raw.solver, **_callbacks(stats), "n_x": n_x, "n_g": n_g},
+        "ipopt": {**_callbacks(ipopt_stats), "per_iteration_floor_ms": ipopt_per_iteration(n_x, n_g)},
         "cross_check_parts_ms": cross_check_parts(problem, tuner, result.design, repeats),
         "baseline": {"objective": base_ev.objective, "feasible": base_ev.feasible, "evaluations": n_eval,
                      "gap": (base_ev.objective - result.objective) / result.objective},
@@ -263,49 +276,58 @@ def _cell(t: dict[str, float]) -> str:
     return f"{t['median_ms']:.3g} ({t['min_ms']:.3g}-{t['max_ms']:.3g})"
 
 
+def _either(stats: dict[str, Any], keys: tuple[str, ...]) -> float:
+    return sum(float(stats.get(k, 0.0)) for k in keys)
+
+
 def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
     m = meta["machine"]
     head = [
         "## Verified designs, end to end (`benchmarks/pipeline.py`)", "",
         f"{meta['repeats']} repeats, interleaved; {m['cpu']}, {m['cores']} cores, load average "
         f"{m['load_average'][0]:.2f} at start; total {meta['total_s']:.0f} s; seaopt {m['seaopt_git']}.", "",
-        "tune = `Tuner.tune` with the NLP built (guess, IPOPT and exchanges, exact metrics, python-control "
-        "cross-check); warm = the same from the last design; solve = one IPOPT solve from the guess's start; "
-        "baseline = scipy SLSQP + finite differences on sampled numpy metrics (no exact check, no "
-        "cross-check).",
+        "tune = `Tuner.tune` with the NLP built (guess, solves and exchanges, exact metrics, python-control "
+        "cross-check); warm = the same from the last design; solve = one solve from the guess's start with "
+        "seaopt's solver (CasADi's SQP with qpOASES; IPOPT only where it does not converge); ipopt = the "
+        "same solve with IPOPT alone (the solver before); baseline = scipy SLSQP + finite differences on "
+        "sampled numpy metrics (no exact check, no cross-check).",
         "",
     ]
     times = [[r["problem"], r["status"], f"{r['build_s']:.2f}",
-              *(_cell(r["times"][k]) for k in ("tune", "warm", "solve", "baseline")),
+              *(_cell(r["times"][k]) for k in ("tune", "warm", "solve", "ipopt", "baseline")),
+              f"{r['times']['ipopt']['median_ms'] / r['times']['solve']['median_ms']:.2f}x",
               f"{r['times']['baseline']['median_ms'] / r['times']['tune']['median_ms']:.2f}x",
               f"{r['baseline']['gap']:+.2e} ({'feasible' if r['baseline']['feasible'] else 'INFEASIBLE'})"]
              for r in rows]
     phases = [[r["problem"], *(f"{r['phases_ms'][k]:.3g}" for k in PHASES), f"{r['other_ms']:.3g}",
-               f"{r['solves_per_tune']:g}", str(r["ipopt"]["iterations"]),
-               *(f"{r['ipopt'].get(f't_wall_nlp_{k}', math.nan):.3g}" for k in ("hess_l", "jac_g", "g"))]
-              for r in rows]
+               f"{r['solves_per_tune']:g}"] for r in rows]
     floors = []
     for r in rows:
-        ip = r["ipopt"]
-        callbacks = sum(v for k, v in ip.items() if k.startswith("t_wall_nlp"))
-        per_it = ip["per_iteration_floor_ms"]
-        floors.append([r["problem"], f"{ip['n_x']} x {ip['n_g']}", str(ip["iterations"]), f"{callbacks:.3g}",
-                       f"{per_it:.3g}", f"{callbacks + per_it * ip['iterations']:.3g}",
-                       _cell(r["times"]["solve"])])
+        for name, what, key in ((r["solver"]["name"], r["solver"], "solve"), ("ipopt", r["ipopt"], "ipopt")):
+            callbacks = sum(v for k, v in what.items() if k.startswith("nlp_"))
+            own = what["QP"] + what.get("linesearch", 0.0) if "QP" in what else \
+                r["ipopt"]["per_iteration_floor_ms"] * what["iterations"]
+            floors.append([r["problem"], name, f"{r['solver']['n_x']} x {r['solver']['n_g']}",
+                           str(what["iterations"]),
+                           *(f"{_either(what, k):.3g}" for k in (("nlp_hess_l",), ("nlp_jac_g", "nlp_jac_fg"),
+                                                                 ("nlp_g", "nlp_fg"))),
+                           f"{callbacks:.3g}", f"{own:.3g}", f"{callbacks + own:.3g}",
+                           _cell(r["times"][key])])
     parts = [[r["problem"], *(f"{v:.3g}" for v in r["cross_check_parts_ms"].values())] for r in rows]
     part_names = list(rows[0]["cross_check_parts_ms"]) if rows else []
     return "\n".join([
         *head,
-        md_table(["problem", "status", "build [s]", "tune [ms]", "warm [ms]", "solve [ms]", "baseline [ms]",
-                  "baseline / tune", "baseline's objective gap"], times), "",
-        "Phases of one tune [ms] (medians over the repeats; other = the tune's median minus their sum), "
-        "and the last solve's callbacks inside IPOPT [ms]:", "",
-        md_table(["problem", *PHASES, "other", "solves per tune", "IPOPT iterations", "hess_l", "jac_g", "g"],
-                 phases), "",
-        "The solve's floor: its callbacks (Hessian, Jacobian, rows) plus IPOPT's own work per iteration, "
-        "measured on a trivial NLP of the same size (linear rows, the same options) [ms]:", "",
-        md_table(["problem", "variables x rows", "iterations", "callbacks", "IPOPT per iteration",
-                  "callbacks + iterations x per iteration", "solve measured"], floors), "",
+        md_table(["problem", "status", "build [s]", "tune [ms]", "warm [ms]", "solve [ms]",
+                  "ipopt [ms]", "baseline [ms]", "ipopt / solve", "baseline / tune",
+                  "baseline's objective gap"], times), "",
+        "Phases of one tune [ms] (medians over the repeats; other = the tune's median minus their sum):", "",
+        md_table(["problem", *PHASES, "other", "solves per tune"], phases), "",
+        "Where one solve's time goes [ms]: the callbacks (Lagrangian Hessian, constraint Jacobian, rows; "
+        "the SQP evaluates the objective with them) and the solver's own work: the SQP's QPs and line "
+        "search as it times them, IPOPT's per iteration as on a trivial NLP of the same size (linear "
+        "rows, the same options):", "",
+        md_table(["problem", "solver", "variables x rows", "iterations", "hess_l", "jac", "g", "callbacks",
+                  "solver's own", "sum", "solve measured"], floors), "",
         "The cross-check's pieces at the first load, each timed alone on the kept diagrams [ms]:", "",
         md_table(["problem", *part_names], parts), "",
         "Targets:", "",

@@ -1,4 +1,4 @@
-"""How IPOPT-exact's build time, solve time and memory grow with grid size and load scenarios.
+"""How seaopt's build time, solve time and memory grow with grid size and load scenarios.
 
 Usage::
 
@@ -9,11 +9,13 @@ On ``problems/paper.toml``: sweep 1 changes ``problem.grid.points`` (the H-infin
 1 load), sweep 2 the number of load scenarios (log-spaced over 0.04..10 kg m^2, grid of 200). Each
 size runs in a fresh Python process (so that memory freed by an earlier size is not reused and
 hidden): after the imports (the damping fit and the start are computed once by the parent and
-passed on) and a tiny warm-up NLP (which loads IPOPT's
-libraries), the NLP is built once (build time and build memory), then solved ``--repeats`` times
+passed on) and a tiny warm-up NLP (which loads the
+solvers' libraries), the NLP is built once (build time and build memory), then solved ``--repeats`` times
 from the same start (seaopt's 10 x 10 gridded guess of the paper problem; crossovers from the
 exact metrics of each size's problem): median, min and max solve time, and time per iteration
-(iteration counts can change with the size). ``--quick`` runs every size in one process
+(iteration counts can change with the size). The solve is seaopt's (CasADi's SQP with qpOASES,
+IPOPT where it does not converge); beside it, in the same process, the same solves with IPOPT
+alone (``plugin="ipopt"``, the solver before), and the ratio. ``--quick`` runs every size in one process
 (faster; memory after the first size is then understated). The growth exponent is
 the slope of log(time) against log(size) (``numpy.polyfit``, degree 1, every size of the sweep).
 
@@ -48,6 +50,7 @@ from seaopt import evaluate
 from seaopt.loop.damping import DampingFit
 from seaopt.loop.model import log_spaced_loads
 from seaopt.problem import Grid, TuningProblem, load_problem
+from seaopt.tuning.backends import Solvers, ipopt_options
 from seaopt.tuning.guess import GridPoint, grid_guess
 from seaopt.tuning.nlp import TuningNLP
 from seaopt.tuning.solve import Tuner, backed_off
@@ -126,9 +129,10 @@ def measure(kind: str, n: int, repeats: int, common: dict[str, Any]) -> dict[str
     problem = sized(base, kind, n)
     import scipy.linalg  # noqa: F401 - the build imports them lazily: not the NLP's memory
     import scipy.optimize  # noqa: F401
-    x = casadi.SX.sym("x")  # warm-up: load IPOPT's libraries before anything is measured
-    casadi.nlpsol("warmup", "ipopt", {"x": x, "f": (x - 1) ** 2},
-                  {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"})(x0=0)
+    x = casadi.SX.sym("x")  # warm-up: load the solvers' libraries before anything is measured
+    warm = Solvers({"x": x, "f": (x - 1) ** 2}, "sqpmethod", ipopt_options("rule", {}))
+    warm.solve(x0=0.0)
+    warm.function("ipopt")(x0=0.0)
     mem = PeakMemory()
     mem.start()
     t0 = time.perf_counter()
@@ -154,7 +158,21 @@ def measure(kind: str, n: int, repeats: int, common: dict[str, Any]) -> dict[str
         "converged": IPOPT_STATUS.get(raw.return_status) == "solved", "feasible": ev.feasible,
         "violated": list(ev.violated), "objective": ev.objective,
         "constraints": int(nlp.constraint_bounds(problem)[0].size),  # the NLP's constraint rows
+        "solver": raw.solver, **ipopt_alone(problem, fit, x0, backed, repeats),
     }
+
+
+def ipopt_alone(problem: TuningProblem, fit: DampingFit, x0: np.ndarray, backed: TuningProblem,
+                repeats: int) -> dict[str, Any]:
+    """The same solves with IPOPT alone: median time [s], iterations, status."""
+    nlp = TuningNLP(problem, "rule", fit, plugin="ipopt")
+    times, raw = [], None
+    for _ in range(repeats):
+        raw = nlp.solve(x0, backed)
+        times.append(raw.solve_s)
+    assert raw is not None
+    return {"ipopt_solve_s_median": statistics.median(times), "ipopt_iterations": raw.iterations,
+            "ipopt_status": raw.return_status}
 
 
 def measure_in_child(
@@ -200,7 +218,9 @@ LABELS = {"points": "frequency-grid points (1 load)", "loads": "load scenarios (
 def markdown(sweeps: list[dict[str, Any]], meta: dict[str, Any]) -> str:
     """One table per sweep plus the exponents."""
     m = meta["machine"]
-    out = ["## Scaling of IPOPT-exact (`benchmarks/scaling.py`)", "",
+    out = ["## Scaling of the NLP solve (`benchmarks/scaling.py`)", "",
+           "seaopt's solver (CasADi's SQP with qpOASES, IPOPT where it does not converge) and, beside it, "
+           "IPOPT alone on the same NLP from the same start.", "",
            f"paper.toml; one fresh process per size; solve time = median of {meta['args']['repeats']} solves "
            f"after one build; memory = peak RSS growth ({meta['memory_method']}); {m['cpu']}, "
            f"{m['cores']} cores, load average {m['load_average'][0]:.2f} at start; "
@@ -209,11 +229,13 @@ def markdown(sweeps: list[dict[str, Any]], meta: dict[str, Any]) -> str:
         out += [f"### {LABELS[s['kind']]}", ""]
         out.append(md_table(
             ["size", "constraints", "build [s]", "solve [ms] median (min-max)", "iterations",
-             "ms / iteration", "build mem [MiB]", "first-solve mem [MiB]", "status", "exact-feasible",
-             "objective [s/rad]"],
+             "ms / iteration", "IPOPT alone [ms] (iterations)", "IPOPT / solve", "build mem [MiB]",
+             "first-solve mem [MiB]", "status", "exact-feasible", "objective [s/rad]"],
             [[r["size"], r["constraints"], f"{r['build_s']:.2f}",
               f"{1e3 * r['solve_s_median']:.4g} ({1e3 * r['solve_s_min']:.4g}-{1e3 * r['solve_s_max']:.4g})",
-              r["iterations"], f"{1e3 * r['solve_s_per_iteration']:.3g}", f"{r['build_mib']:.1f}",
+              r["iterations"], f"{1e3 * r['solve_s_per_iteration']:.3g}",
+              f"{1e3 * r['ipopt_solve_s_median']:.4g} ({r['ipopt_iterations']})",
+              f"{r['ipopt_solve_s_median'] / r['solve_s_median']:.2f}x", f"{r['build_mib']:.1f}",
               f"{r['solve_mib']:.1f}", r["status"],
               "yes" if r["feasible"] else "no: " + ", ".join(r["violated"]), f"{r['objective']:.6g}"]
              for r in s["rows"]]))
@@ -238,14 +260,16 @@ def plot(sweeps: list[dict[str, Any]], path: Path) -> None:
         ax.errorbar(sizes, med, yerr=[lo, hi], marker="o", capsize=3,
                     label=f"solve (median, min-max), slope {s['exponent_solve']:.2f}")
         ax.plot(sizes, [r["solve_s_per_iteration"] for r in s["rows"]], marker="^", linestyle=":",
-                label=f"solve per IPOPT iteration, slope {s['exponent_per_iteration']:.2f}")
+                label=f"solve per iteration, slope {s['exponent_per_iteration']:.2f}")
+        ax.plot(sizes, [r["ipopt_solve_s_median"] for r in s["rows"]], marker="v", linestyle="-.",
+                label="IPOPT alone (median)")
         ax.plot(sizes, [r["build_s"] for r in s["rows"]], marker="s", linestyle="--",
                 label=f"build, slope {s['exponent_build']:.2f}")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel(f"{LABELS[s['kind']]} [-]")
         ax.set_ylabel("wall time [s]")
-        ax.set_title(f"IPOPT-exact vs {s['kind']}")
+        ax.set_title(f"seaopt's solve vs {s['kind']}")
         ax.grid(True, which="both", alpha=0.3)
         bottom, top = ax.get_ylim()
         ax.set_ylim(bottom, top * 30.0)  # room above the build line, so the legend hides no point

@@ -8,7 +8,8 @@ Usage::
 Solvers (every one starts from seaopt's 10 x 10 gridded guess, and every returned design is
 judged by the exact evaluator ``seaopt.evaluate(..., check=False)`` on the original problem):
 
-a  ipopt-exact     seaopt's TuningNLP as built (IPOPT, exact CasADi Hessian)
+a  ipopt-exact     seaopt's TuningNLP with IPOPT alone (exact CasADi Hessian; seaopt's solver
+                   before the SQP of (h))
 b  ipopt-lbfgs     the same NLP, IPOPT with ``hessian_approximation = limited-memory``
 c  sqpmethod-qrqp  the same NLP, CasADi's sqpmethod with the qrqp QP solver
 d  scipy-slsqp     scipy SLSQP on the same decision vector, bounds and constraint rows, fed with
@@ -19,6 +20,8 @@ f  slsqp-fd-numpy  "what a hand-written script does": SLSQP over ``[Kp, wc]`` wi
                    SLSQP's own finite differences
 g  brute-force     an N x N grid over the bounds (Kd from the damping fit), exact evaluator: the
                    optimality reference (run once, not repeated)
+h  sqpmethod-qpoases  seaopt's solver: CasADi's sqpmethod with qpOASES (exact Hessian), here without
+                   the IPOPT fallback that seaopt adds where it does not converge
 
 Times are wall-clock medians over the repeats; each (solver, problem) cell stops repeating early
 once its accumulated time exceeds ``--budget`` seconds (the count ``n`` is reported). Build time
@@ -62,8 +65,8 @@ SQP_OPTIONS: dict[str, Any] = {
 }
 
 SOLVERS = ("ipopt-exact", "ipopt-lbfgs", "sqpmethod-qrqp", "scipy-slsqp", "scipy-trust-constr",
-           "slsqp-fd-numpy", "brute-force")
-LETTER = dict(zip(SOLVERS, "abcdefg", strict=True))
+           "slsqp-fd-numpy", "brute-force", "sqpmethod-qpoases")
+LETTER = dict(zip(SOLVERS, "abcdefgh", strict=True))
 REFERENCE = "ipopt-exact"
 
 
@@ -120,7 +123,7 @@ def _casadi_outcome(nlp: TuningNLP, ctx: Context) -> Outcome:
     t0 = time.perf_counter()
     raw = nlp.solve(ctx.x0, ctx.backed)
     wall = time.perf_counter() - t0
-    st = nlp.solver.stats()
+    st = nlp.solvers.function(nlp.plugin).stats()
     nfev = int(st.get("n_call_nlp_f", 0) + st.get("n_call_nlp_fg", 0))
     njev = int(st.get("n_call_nlp_jac_g", 0) + st.get("n_call_nlp_jac_fg", 0))
     if nlp.plugin == "ipopt":
@@ -285,11 +288,12 @@ def _brute_force(ctx: Context, n: int) -> Outcome:
 
 # ----------------------------------------------------------------------------- one problem
 def build(ctx: Context, build_repeats: int) -> dict[str, list[float]]:
-    """Build the three CasADi NLPs (a, b, c); returns their build times [s]."""
+    """Build the CasADi NLPs (a, b, c, h); returns their build times [s]."""
     kinds: dict[str, dict[str, Any]] = {
-        "ipopt-exact": {},
-        "ipopt-lbfgs": {"ipopt_options": {"hessian_approximation": "limited-memory"}},
-        "sqpmethod-qrqp": {"plugin": "sqpmethod", "plugin_options": SQP_OPTIONS},
+        "ipopt-exact": {"plugin": "ipopt"},
+        "ipopt-lbfgs": {"plugin": "ipopt", "ipopt_options": {"hessian_approximation": "limited-memory"}},
+        "sqpmethod-qrqp": {"plugin": "sqpmethod", "plugin_options": SQP_OPTIONS, "fallback": False},
+        "sqpmethod-qpoases": {"plugin": "sqpmethod", "fallback": False},
     }
     times: dict[str, list[float]] = {}
     for name, kw in kinds.items():
@@ -303,7 +307,7 @@ def build(ctx: Context, build_repeats: int) -> dict[str, list[float]]:
 
 def runner(name: str, ctx: Context, brute: int) -> Callable[[], Outcome]:
     """The zero-argument run of solver ``name`` on ``ctx``."""
-    if name in ("ipopt-exact", "ipopt-lbfgs", "sqpmethod-qrqp"):
+    if name in ("ipopt-exact", "ipopt-lbfgs", "sqpmethod-qrqp", "sqpmethod-qpoases"):
         return lambda: _casadi_outcome(ctx.nlps[name], ctx)
     if name == "scipy-slsqp":
         return lambda: _slsqp(ctx.nlps[REFERENCE], ctx)

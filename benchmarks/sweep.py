@@ -18,12 +18,13 @@ reuse-guess  the same NLP, each solve started from a fresh 10 x 10 gridded guess
 rebuild      a fresh TuningNLP and a fresh gridded guess for every point (the damping fit, which
              depends on the plant only, is shared by all three ways).
 
-Every point is solved with :meth:`seaopt.Tuner.solve_checked`: IPOPT, then the exact metrics
+Every point is solved with :meth:`seaopt.Tuner.solve_checked`: seaopt's solver (CasADi's SQP with
+qpOASES, IPOPT where it does not converge), then the exact metrics
 (``seaopt.evaluate(..., check=False)``), and where they find a dip or peak between the NLP's samples
 the samples move there and the same NLP re-solves (the exchange step, no rebuild); then the
 python-control cross-check of the design (``seaopt.evaluate.cross_check_plants`` on the tuner's
 kept block diagrams). Totals include everything each way needs (builds, guesses, starts, solves,
-exact checks, exchanges, cross-checks); the table also gives the IPOPT, exact-check and
+exact checks, exchanges, cross-checks); the table also gives the solver's, exact-check and
 cross-check times apart. The figure shows
 ``omega_b`` against ``omega_0dB`` at the design load, one colour per effort bound, with the
 report's and the previous design evaluated the same way.
@@ -226,9 +227,9 @@ def markdown(
            "better / worse than rebuild: points where this way's design is exactly feasible and the "
            "rebuild's is not or has a higher objective (and vice versa).", ""]
     out.append(md_table(
-        ["way", "total [s]", "rebuild / this", "builds", "build total [s]", "IPOPT total [s]",
-         "exact checks [s]", "cross-checks [s]", "solves (exchanges)", "median IPOPT per point [ms]",
-         "iterations (sum)", "IPOPT solved", "exact-feasible", "python-control agrees",
+        ["way", "total [s]", "rebuild / this", "builds", "build total [s]", "solve total [s]",
+         "exact checks [s]", "cross-checks [s]", "solves (exchanges)", "median solve per point [ms]",
+         "iterations (sum)", "converged", "exact-feasible", "python-control agrees",
          "better / worse than rebuild"],
         [[name, f"{s[name]['total_s']:.2f}", f"{s[name]['rebuild_over_this']:.1f}x", s[name]["builds"],
           f"{s[name]['build_s']:.2f}", f"{s[name]['ipopt_total_s']:.2f}", f"{s[name]['check_total_s']:.2f}",

@@ -309,11 +309,24 @@ def test_tune_stage_lines_and_quiet(monkeypatch):
     rc, out, err = _run(["tune", str(PAPER)])
     assert rc == 0 and "seaopt" in out
     lines = _lines(err)
-    assert "grid guess, IPOPT solve, exact check, python-control cross-check" in lines[0]
-    assert "optimal" in lines[1] and "IPOPT iterations" in lines[1]
+    assert "grid guess, NLP solve, exact check, python-control cross-check" in lines[0]
+    assert "optimal" in lines[1] and "iterations of sqpmethod+qpoases (rule)" in lines[1]
     for quiet in (["--quiet"], ["--json"]):
         rc, _, err = _run(["tune", str(PAPER), *quiet])
         assert rc == 0 and err == ""
+
+
+@pytest.mark.parametrize("solver, name", [("sqpmethod", "sqpmethod+qpoases"), ("ipopt", "ipopt")])
+def test_tune_solver_choice(solver, name):
+    rc, out, _ = _run(["tune", str(PAPER), "--solver", solver, "--json"])
+    data = json.loads(out)
+    assert rc == 0 and data["status"] == "optimal"
+    assert data["solver"]["name"] == f"{name} (rule)"
+
+
+def test_tune_refuses_an_unknown_solver():
+    rc, _, err = _run(["tune", str(PAPER), "--solver", "snopt"])
+    assert rc == 2 and "--solver" in err and "sqpmethod" in err and len(err.strip().splitlines()) == 1
 
 
 def test_simulate_stage_lines(tmp_path, monkeypatch):

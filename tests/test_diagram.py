@@ -77,7 +77,9 @@ def test_tuner_wires_its_diagrams_once_across_designs():
     tuner = Tuner()
     first = tuner.tune(problem)
     wired = len(tuner.diagrams())
-    other = dataclasses.replace(problem, objective=dataclasses.replace(problem.objective, weight=0.3))
+    # a level, not the weight: the paper optimum is a vertex (K_p on its bound, w_c on the delay
+    # margin), which a weight does not move
+    other = dataclasses.replace(problem, requirements=problem.requirements.replace(delay_margin_s=1.5e-3))
     again = tuner.tune(other)
     assert first.status == again.status == "optimal"
     assert again.design != first.design

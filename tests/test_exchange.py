@@ -15,7 +15,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from seaopt.evaluate import evaluate
-from seaopt.goals.sampling import BAND_MARGIN, Samples
+from seaopt.goals.sampling import BAND_MARGIN, SPREAD, Samples, beside, moved
 from seaopt.loop.metrics import crossings
 from seaopt.loop.model import Load
 from seaopt.loop.responses import dc_value, frequency_response
@@ -163,3 +163,22 @@ def test_a_follower_restarts_from_the_entries_the_exchange_moved(paper_path):
     want[at.start + 1] = math.log(0.05)
     assert_allclose(restarted(nlp, x, None, after), want, rtol=0, atol=0)
     assert_allclose(restarted(nlp, x, after, after), x, rtol=0, atol=0)  # nothing moved: nothing restarts
+
+
+@pytest.mark.parametrize("at", [339.62, 342.0])
+def test_a_drifting_worst_point_keeps_the_samples_it_had(at):
+    """The gain margin's phase crossover drifts 342.87 -> 339.62 rad/s as the design moves: the
+    samples around the old place stay, so the solves cannot alternate between the two designs."""
+    values = moved(np.geomspace(1e-2, 1e5, 9), 342.87, math.inf)
+    cluster = values[np.abs(np.log(values / 342.87)) < 2 * SPREAD]
+    again = beside(values, at, math.inf)
+    assert again.size == values.size
+    assert np.isin(cluster, again).all()  # the old cluster is kept ...
+    assert_allclose(np.sort(again[np.abs(np.log(again / at)) <= SPREAD * 1.01])[[0, -1]],
+                    [at * (1 - SPREAD), at * (1 + SPREAD)], rtol=1e-12)  # ... and the new one added
+    assert not np.isin(cluster, moved(values, at, math.inf)).all()  # what moved() alone would lose
+
+
+def test_a_worst_point_far_from_every_sample_moves_the_nearest():
+    values = np.geomspace(1e-2, 1e5, 9)
+    assert_allclose(beside(values, 342.87, math.inf), moved(values, 342.87, math.inf), rtol=0)

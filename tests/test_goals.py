@@ -74,12 +74,14 @@ CASES: dict[str, Case] = {
     # the paper problem: binds on the low-w_c side of the damping dip (K_p at the effort cap); no
     # design in the bounds has every pole damped 0.9
     "damping_min": Case(L1, {"damping_min": 0.48}, {"damping_min": 0.9}),
-    # the decay rate grows with the objective along every boundary of the paper problem; with
-    # w_c <= 100 rad/s only cut-offs below ~7 rad/s meet the bandwidth, where the objective lowers
-    # w_c and the DOB's slow pole with it until the decay rate stops it; the pole at the zero of P_n,
+    # the decay rate grows with w_c; on w_c <= 1 rad/s the objective falls as w_c does, so it lowers
+    # w_c and the DOB's slow pole with it until the decay rate stops it (w_c = 0.344 rad/s at
+    # 0.5 1/s). Wider bounds have a second local optimum at their upper end (w_c <= 100: objective
+    # 0.061 at w_c = 100 against 0.22 at w_c = 0.67 with 1 1/s, where IPOPT and the SQP reached
+    # different ones), so the case keeps to the one the goal shapes. The pole at the zero of P_n,
     # -k_g / d_mg = -125 rad/s, is in every design's loop, so 130 1/s cannot be met
-    "decay_rate_min": Case(L1, {"decay_rate_min": 1.0, **NO_DM}, {"decay_rate_min": 130.0},
-                           problem={"bounds": Bounds(wc=(0.0, 100.0))}),
+    "decay_rate_min": Case(L1, {"decay_rate_min": 0.5, **NO_DM}, {"decay_rate_min": 130.0},
+                           problem={"bounds": Bounds(wc=(0.0, 1.0))}),
     # with a loop delay |S| exceeds 1 somewhere (Bode's sensitivity integral)
     "sensitivity_peak_max_db": Case((Load(I_l=0.04), Load(I_l=10.0)), {"sensitivity_peak_max_db": 0.8},
                                     {"sensitivity_peak_max_db": 0.0},

@@ -93,7 +93,8 @@ def test_tuning_on_data_tunes_for_what_the_data_show(paper):
     assert on_data.status == "optimal" and delayed.status == "optimal"
     assert on_data.evaluation.check is not None and on_data.evaluation.check.agrees
     # the data carry the lag: their design has the delayed model's delay margin, not the plain one's
-    assert_allclose(on_data.evaluation.scenarios[0].delay_margin_s, 1.25e-3, rtol=1e-6)
+    # the binding level, met from above within the NLP's back-off of 1e-6 (the SQP lands on it)
+    assert 1.25e-3 <= on_data.evaluation.scenarios[0].delay_margin_s <= 1.25e-3 * (1.0 + 2e-6)
     assert abs(on_data.design.wc / plain.design.wc - 1.0) > 0.05
     assert_allclose(on_data.objective, delayed.objective, rtol=0.02)
 

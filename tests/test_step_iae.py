@@ -59,7 +59,7 @@ def _model(nlp, goal, design, zeros=None, pattern=None):
     z = np.array((list(goal.zeros(r) if zeros is None else zeros) + [times[-1]] * m)[:m])
     samples = Samples({"iae_max:t": z[None, :], "iae_max:on": on[None, :], "iae_max:scale": scale[None, :],
                        "iae_max:tail": tail[None, :]})
-    x = np.zeros(nlp.solver.size_in(0)[0])
+    x = np.zeros(nlp.solvers.function(nlp.plugin).size_in(0)[0])
     x[nlp.builder.x_index("Kp")], x[nlp.builder.x_index("Kd")] = design.Kp, design.Kd
     x[nlp.builder.x_index("log_wc")] = np.log(design.wc)
     x[nlp.builder.x_index("iae_max:log_t")] = np.log(z)

@@ -72,7 +72,7 @@ def run_tune(args: argparse.Namespace, progress: Progress) -> int:
     problem = load_problem(args.problem)
     if args.plot is not None:
         check_writable(args.plot)
-    tuner = Tuner(mode=args.mode, time_limit_s=args.time_limit)
+    tuner = Tuner(mode=args.mode, time_limit_s=args.time_limit, plugin=args.solver)
     robust = None
     if problem.uncertainty.box is not None:
         from ..robust.robust_tune import robust_tune
@@ -83,11 +83,11 @@ def run_tune(args: argparse.Namespace, progress: Progress) -> int:
         result = robust.result
     else:
         # Tuner.tune runs its stages in one call: name them here, report how it ended after
-        progress(f"tune {problem.name} ({args.mode} mode): grid guess, IPOPT solve, exact check, "
+        progress(f"tune {problem.name} ({args.mode} mode): grid guess, NLP solve, exact check, "
                  "python-control cross-check ...")
         result = tuner.tune(problem)
     info = result.solver
-    progress(f"  {result.status}: {info.iterations} IPOPT iterations in {info.solves} solve(s), "
+    progress(f"  {result.status}: {info.iterations} iterations of {info.name} in {info.solves} solve(s), "
              f"build {info.build_s:.2f} s, solve {info.solve_s:.2f} s")
     progress("exact metrics of the report's and the previous design ...")
     rows = [

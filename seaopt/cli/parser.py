@@ -172,10 +172,14 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--wc", type=design_type("--wc", "wc"), required=True,
                     help=f"DOB filter cut-off w_c [rad/s], {wc_in}")
     ev.add_argument("--no-check", action="store_true", help="skip the python-control cross-check")
-    tu = sub.add_parser("tune", help="optimise the design (CasADi + IPOPT) and check it exactly", **kw)
+    tu = sub.add_parser("tune", help="optimise the design (CasADi: SQP, else IPOPT), check it exactly",
+                        **kw)
     add_common(tu, json_flag=True)
     tu.add_argument("--mode", choices=("rule", "free"), default="rule",
                     help="Kd from the damping-rule fit (default) or a free variable with damping >= zeta")
+    tu.add_argument("--solver", choices=("sqpmethod", "ipopt"), default="sqpmethod",
+                    help="NLP solver: CasADi's SQP with qpOASES, IPOPT where it does not converge "
+                         "(default), or IPOPT alone")
     tu.add_argument("--time-limit", dest="time_limit", default=TIME_LIMIT_DEFAULT, metavar="S",
                     type=number_type("--time-limit", TIME_LIMIT.lo, TIME_LIMIT.hi, unit="s"),
                     help=f"wall-time budget of the tune [s], in [{TIME_LIMIT.lo:g}, {TIME_LIMIT.hi:g}] "

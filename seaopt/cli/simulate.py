@@ -145,7 +145,7 @@ def run_simulate(args: argparse.Namespace, progress: Progress) -> int:
     check_simulate_budget(args.duration, args.delay_samples)
     check_writable(args.out)
     if given is None:
-        progress(f"tune {problem.name}: grid guess, IPOPT solve, exact check, cross-check ...")
+        progress(f"tune {problem.name}: grid guess, NLP solve, exact check, cross-check ...")
         design, source = Tuner().tune(problem).design, "tuned"
     else:
         design, source = given, "given"

@@ -42,7 +42,8 @@ Sense = Literal["min", "max"]
 Scale = Literal["ratio", "db", "offset"]
 
 #: levels are tightened by this fraction inside the NLP so that the exact check, which is strict,
-#: is not failed by IPOPT's own constraint tolerance
+#: is not failed by the solver's own constraint tolerance (1e-8: the SQP's ``tol_pr``, IPOPT's
+#: ``bound_relax_factor``)
 BACKOFF = 1e-6
 
 

@@ -37,7 +37,7 @@ from .base import Goal, Sense
 from .batch import GuessBatch
 from .context import ExchangeContext, RowBuilder, Scenario
 from .control import ControlScenario
-from .sampling import N_REFINE, moved
+from .sampling import N_REFINE, beside
 from .view import Curve, GoalView, Points, Region, load_label
 
 __all__ = ["PhaseMargin", "DelayMargin", "GainMargin", "ELLIPSE_ASPECT", "loop_crossings", "lag_deg"]
@@ -226,7 +226,7 @@ class GainMargin(Goal):
             bad = [w for w, gm in m.phase_crossovers if abs(gm) < self.level]
             if bad:  # the worst crossover in the middle, the samples beside it
                 w = min(bad, key=lambda w: abs(dict(m.phase_crossovers)[w]))
-                refine[i] = moved(refine[i], w, math.inf)
+                refine[i] = beside(refine[i], w, math.inf)
         x.move(f"{self.key}:omega", refine)
 
     def view(self, spec: Any, design: Any, loads: tuple[Any, ...]) -> tuple[GoalView, ...]:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["bands", "Samples", "BAND_MARGIN", "N_REFINE", "SPREAD", "moved"]
+__all__ = ["bands", "Samples", "BAND_MARGIN", "N_REFINE", "SPREAD", "moved", "beside"]
 
 #: movable samples of a sampled H-infinity bound, placed around an exact peak on refinement
 N_REFINE = 9
@@ -49,6 +49,23 @@ def moved(values: np.ndarray, at: float, upper: float) -> np.ndarray:
     new = np.clip(at * np.array([1.0 - SPREAD, 1.0, 1.0 + SPREAD]), values.min(), upper)
     keep = np.argsort(np.abs(np.log(values / at)))[new.size:]
     return np.sort(np.concatenate([values[keep], new]))
+
+
+def beside(values: np.ndarray, at: float, upper: float) -> np.ndarray:
+    """:func:`moved`, except that samples already within ``4 SPREAD`` of ``at`` (in log) stay.
+
+    A worst point that drifts as the design moves (a phase crossover 342.9 -> 339.6 rad/s)
+    would otherwise take the samples from where it was, and the solves could alternate between
+    two designs, each violating where the other's samples went. Then the three nearest samples
+    outside that cluster make way instead.
+    """
+    distance = np.abs(np.log(values / at))
+    near = distance < 4.0 * SPREAD
+    new = np.clip(at * np.array([1.0 - SPREAD, 1.0, 1.0 + SPREAD]), values.min(), upper)
+    if not near.any() or np.count_nonzero(~near) < new.size:
+        return moved(values, at, upper)
+    order = np.argsort(np.where(near, np.inf, distance))  # the cluster last: it is not replaced
+    return np.sort(np.concatenate([values[order[new.size:]], new]))
 
 
 @dataclass(frozen=True)

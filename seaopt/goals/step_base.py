@@ -32,8 +32,9 @@ __all__ = ["BAND", "RELAX", "STATIONARY", "LIVELY", "lively_maximum", "padded", 
 #: the settling band: 2 % of the final value (reference step), 0.02 N m per N m (disturbance step)
 BAND = 0.02
 #: every row bound is moved inwards by this: IPOPT relaxes each bound by 1e-8 of the row
-#: (``bound_relax_factor``), more than the back-off of a small level (an overshoot of 0.05 % is
-#: backed off by 5e-10), so the rows are in units of ``y`` (or of the level) and shifted instead
+#: (``bound_relax_factor``) and the SQP meets rows to 1e-8 (``tol_pr``), more than the back-off of a
+#: small level (an overshoot of 0.05 % is backed off by 5e-10), so the rows are in units of ``y`` (or
+#: of the level) and shifted instead
 RELAX = 2e-8
 #: a follower's row: ``|y'(t) t| <= STATIONARY`` (over the size of ``y``), not ``= 0``. A flat tail
 #: (a monotone response, whose maximum is its final value) meets it anywhere, so such a load leaves

@@ -343,9 +343,10 @@ def _markdown(data: ReportData, sections: Sequence[Section], elapsed: float) -> 
                     (", ".join(data.evaluations[c.label].violated) or "yes")
                     if c.label in data.evaluations else "-"] for c in data.controllers]),
         "",
-        f"seaopt at the design load: **{t.status}** ({t.message}); IPOPT {t.solver.return_status} in "
-        f"{t.solver.iterations} iterations, build {t.solver.build_s:.2f} s, solve {t.solver.solve_s:.3f} s.",
-        f"seaopt robust (7 loads): **{tr.status}**; IPOPT {tr.solver.return_status} in "
+        f"seaopt at the design load: **{t.status}** ({t.message}); {t.solver.name}: "
+        f"{t.solver.return_status} in {t.solver.iterations} iterations, build {t.solver.build_s:.2f} s, "
+        f"solve {t.solver.solve_s:.3f} s.",
+        f"seaopt robust (7 loads): **{tr.status}**; {tr.solver.name}: {tr.solver.return_status} in "
         f"{tr.solver.iterations} iterations.",
         "",
         f"H-infinity DOB baseline (formulation.md section 6): w_c = {data.hinf.wc:.6g} rad/s, peak "

@@ -280,8 +280,9 @@ class MuNLP:
         self._backed = backed_off(self.base)
         self.epigraph = MuEpigraph(self.spec, setup, self.omega.size + N_REFINE, use)
         t0 = time.perf_counter()
+        # IPOPT alone, with the options above: the mu study's results were established with them
         self.nlp = TuningNLP(self.base, "rule", self.fit, ipopt_options=IPOPT_OPTIONS,
-                             extension=self.epigraph)
+                             extension=self.epigraph, plugin="ipopt")
         self.build_s = time.perf_counter() - t0
 
     def sample_function(self) -> ca.Function:

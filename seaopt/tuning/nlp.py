@@ -54,6 +54,8 @@ from ..goals.sampling import BAND_MARGIN, Samples
 from ..loop.damping import DampingFit
 from ..loop.responses import LoopSpec
 from ..problem import TuningProblem
+from .backends import Plugin, Solvers
+from .backends import ipopt_options as ipopt_options_of
 from .damping_rows import add_free_damping
 from .nlp_extension import Extension, ExtensionBuilder
 from .samples import default_samples, full_samples, start_samples
@@ -78,10 +80,13 @@ class TuningNLP:
         In mode ``"free"``: ``zeta >= zeta_min`` or ``zeta = zeta_min``.
     ipopt_options : dict, optional
         Extra IPOPT options (e.g. ``{"hessian_approximation": "limited-memory"}``).
-    plugin : str
-        CasADi NLP solver plugin (``"ipopt"``; ``"sqpmethod"`` for benchmarks).
+    plugin : {"sqpmethod", "ipopt"}
+        ``"sqpmethod"``: CasADi's SQP with qpOASES, and IPOPT where it does not converge
+        (:mod:`seaopt.tuning.backends`); ``"ipopt"``: IPOPT alone.
     plugin_options : dict, optional
-        Options of a plugin other than IPOPT.
+        Options of the SQP (default :data:`~seaopt.tuning.backends.SQP_OPTIONS`).
+    fallback : bool
+        Whether IPOPT repeats a solve the SQP did not converge on.
     extension : ExtensionBuilder, optional
         Called once with the symbolic design ``(Kp, Kd, wc)``; its
         :class:`~seaopt.tuning.nlp_extension.Extension` is appended to this NLP (variables after
@@ -96,6 +101,8 @@ class TuningNLP:
         The per-goal state of each plant variant's builder (:meth:`RowBuilder.for_plant`).
     functions : dict of str to casadi.Function
         ``f(x, p)``, ``g(x, p)``, ``grad_f(x, p)`` and ``jac_g(x, p)`` for other solvers.
+    solvers : Solvers
+        The CasADi solvers a solve runs.
     extension : Extension or None
         The built extension.
     extra_x : slice
@@ -109,9 +116,10 @@ class TuningNLP:
         fit: DampingFit | None = None,
         damping: str = "at_least",
         ipopt_options: dict[str, Any] | None = None,
-        plugin: str = "ipopt",
+        plugin: Plugin = "sqpmethod",
         plugin_options: dict[str, Any] | None = None,
         extension: ExtensionBuilder | None = None,
+        fallback: bool = True,
     ) -> None:
         if mode == "rule" and fit is None:
             raise ValueError("mode 'rule' needs the damping fit")
@@ -120,12 +128,18 @@ class TuningNLP:
         self.fit = fit
         self.plant = problem.plant
         self.plugin = plugin
-        self._plugin_options = dict(plugin_options or {})
+        self._plugin_options = plugin_options
+        self._fallback = fallback
         t0 = time.perf_counter()
         self.extension: Extension | None = None
         self._build(problem, ipopt_options or {}, extension)
-        self.build_s = time.perf_counter() - t0
+        self._build_s = time.perf_counter() - t0 - self.solvers.build_s
         self.solves = 0
+
+    @property
+    def build_s(self) -> float:
+        """Time spent building this NLP [s]: its functions and every solver built so far."""
+        return self._build_s + self.solvers.build_s
 
     # ----------------------------------------------------------------- building
     def _build(self, problem: TuningProblem, ipopt_options: dict[str, Any],
@@ -169,7 +183,8 @@ class TuningNLP:
             "grad_f": ca.Function("grad_f", [x, p], [ca.gradient(f, x)]),
             "jac_g": ca.Function("jac_g", [x, p], [ca.jacobian(nlp["g"], x)]),
         }
-        self.solver = ca.nlpsol("seaopt", self.plugin, nlp, self._solver_options(st.mode, ipopt_options))
+        self.solvers = Solvers(nlp, self.plugin, ipopt_options_of(st.mode, ipopt_options),
+                               self._plugin_options, self._fallback)
         self._lbg = np.concatenate(lbg) if lbg else np.zeros(0)
         self._ubg = np.concatenate(ubg) if ubg else np.zeros(0)
         self._kd = ca.Function("Kd", [x], [b.Kd])
@@ -183,25 +198,6 @@ class TuningNLP:
                 goal.rows(b)
         b.current = None
         add_stability_rows(b)
-
-    def _solver_options(self, mode: Mode, ipopt_options: dict[str, Any]) -> dict[str, Any]:
-        if self.plugin != "ipopt":  # e.g. CasADi's sqpmethod with a QP solver shipped in the wheel
-            return {"print_time": False, **self._plugin_options}
-        return {
-            "ipopt.print_level": 0,
-            "print_time": False,
-            "ipopt.sb": "yes",
-            "ipopt.tol": 1e-10,
-            "ipopt.max_iter": 500,
-            # adaptive barrier updates: 8 instead of 22 iterations on the paper problem and the
-            # same optima on the whole catalogue; in mode "free" it stopped at a worse KKT point
-            # of the paper problem (objective 0.03032 vs 0.02999), so that mode stays monotone
-            "ipopt.mu_strategy": "adaptive" if mode == "rule" else "monotone",
-            # AMD, not MUMPS's automatic ordering: IPOPT's own work a quarter to a third less on the
-            # larger NLPs (paper_step 20 -> 14 ms per tune), the same iterations and designs
-            "ipopt.mumps_pivot_order": 0,
-            **{k if k.startswith("ipopt.") else f"ipopt.{k}": v for k, v in ipopt_options.items()},
-        }
 
     def _design_variables(self, problem: TuningProblem) -> RowBuilder:
         """``K_p``, ``log w_c`` (and in mode "free" ``K_d`` with the damping cubic's factors)."""
@@ -349,7 +345,7 @@ class TuningNLP:
         ``stated``: the certificates decide on its levels (a backed-off level can step past
         the limit a proof compares with; default: ``problem``).
         """
-        t0 = time.perf_counter()
+        t0, build_s = time.perf_counter(), self.solvers.build_s
         lbx, ubx = self.bounds(problem)
         x0 = np.clip(x0, lbx, ubx)
         reason = self.certificate(problem if stated is None else stated)
@@ -358,9 +354,9 @@ class TuningNLP:
                              {}, reason)
         p = self.parameters(problem, samples, extra_p)
         lbg = self.constraint_bounds(problem)[0]
-        sol = self.solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=self._ubg)
-        elapsed = time.perf_counter() - t0
-        stats = self.solver.stats()
+        solved = self.solvers.solve(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=self._ubg)
+        sol, stats = solved.solution, solved.stats
+        elapsed = time.perf_counter() - t0 - (self.solvers.build_s - build_s)  # IPOPT's build on first use
         x = np.asarray(sol["x"]).ravel()
         gval = np.asarray(sol["g"]).ravel()
         viol = float(max(0.0, np.max(lbg - gval, initial=0.0), np.max(gval - self._ubg, initial=0.0)))
@@ -375,10 +371,11 @@ class TuningNLP:
         x = np.clip(x, lbx, ubx)
         return self._raw(x, float(sol["f"]), str(stats.get("return_status", "unknown")),
                          bool(stats.get("success", False)), int(stats.get("iter_count", -1)), elapsed, viol,
-                         multipliers, None)
+                         multipliers, None, solved.solver)
 
     def _raw(self, x: np.ndarray, objective: float, status: str, success: bool, iterations: int,
-             elapsed: float, viol: float, multipliers: dict[str, float], certificate: str | None) -> RawSolve:
+             elapsed: float, viol: float, multipliers: dict[str, float], certificate: str | None,
+             solver: str = "exact bound") -> RawSolve:
         self.solves += 1
         at = self.builder.x_index
         return RawSolve(
@@ -386,7 +383,7 @@ class TuningNLP:
             objective=objective, return_status=status, success=success, iterations=iterations,
             solve_s=elapsed, omega_b=float(math.exp(x[at("log_omega_b")][0])),
             omega_0=float(math.exp(x[at("log_omega_0")][0])), max_violation=viol, multipliers=multipliers,
-            certificate=certificate,
+            certificate=certificate, solver=solver,
         )
 
 

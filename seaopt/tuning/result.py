@@ -27,7 +27,8 @@ AGREEMENT_RTOL = 1e-3
 ACTIVE_RTOL = 1e-5
 #: ... or when the NLP's multiplier of its rows exceeds this: a smooth form that implies the goal
 #: (the gain margin's ellipse) is active while the exact metric keeps a little slack; an inactive
-#: row's multiplier is of the order of IPOPT's barrier parameter at convergence (~1e-11)
+#: row's multiplier is 0 from the SQP's active set, of the order of IPOPT's barrier parameter at
+#: convergence (~1e-11) from IPOPT
 ACTIVE_MULTIPLIER = 1e-7
 
 
@@ -83,7 +84,7 @@ class TuneResult:
         Exact objective: report eq. 14 at the design load [s/rad], or with soft goals the worst of
         their normalised values (:attr:`seaopt.evaluate.Evaluation.tuned_objective`).
     solver : SolverInfo
-        Raw IPOPT status, iterations, build and solve times.
+        The NLP solver's name, raw status, iterations, build and solve times.
     initial_guess : GridPoint
         The start point from the gridded search (or the caller's warm start).
     guess_feasible : bool
@@ -240,7 +241,8 @@ def _verdict(raw: RawSolve, ev: Evaluation, outcome: str, max_err: float, from_s
         return INFEASIBLE, "proven infeasible: " + raw.certificate
     if not from_solve or (outcome != "solved" and ev.feasible):
         if ev.feasible and agrees:  # never "infeasible" while a feasible design is in hand
-            how = "from a start point" if not from_solve else f"where IPOPT stopped ({raw.return_status})"
+            how = ("from a start point" if not from_solve
+                   else f"where {raw.solver} stopped ({raw.return_status})")
             return FEASIBLE, (f"no solve ended at a verified optimum ({starts} start(s)); the design "
                               f"returned, {how}, meets every requirement exactly (not proven optimal)")
         disagree = sorted({c.metric for c in ev.check.disagreements}) if ev.check else []
@@ -251,10 +253,11 @@ def _verdict(raw: RawSolve, ev: Evaluation, outcome: str, max_err: float, from_s
                                 "found the problem locally infeasible or no grid point met the goals, and "
                                 "no design evaluated meets them; least-violating design found violates: "
                                 + ", ".join(ev.violated))
-        return SOLVER_FAILURE, (f"IPOPT stopped with {raw.return_status} from {starts} start(s); "
+        return SOLVER_FAILURE, (f"{raw.solver} stopped with {raw.return_status} from {starts} start(s); "
                                 "no design evaluated meets: " + ", ".join(ev.violated))
     if not ev.feasible:
-        return CHECK_FAILED, "IPOPT converged but the exact check finds violated: " + ", ".join(ev.violated)
+        return CHECK_FAILED, (f"{raw.solver} converged but the exact check finds violated: "
+                              + ", ".join(ev.violated))
     if not agrees:
         assert ev.check is not None
         disagree = sorted({c.metric for c in ev.check.disagreements})
@@ -265,4 +268,4 @@ def _verdict(raw: RawSolve, ev: Evaluation, outcome: str, max_err: float, from_s
         return FEASIBLE, (f"the design meets every requirement exactly and python-control agrees, but the "
                           f"NLP's first crossings differ from the exact ones by {max_err:.2g} (relative; a "
                           "dip between its band samples): not proven optimal")
-    return OPTIMAL, "IPOPT converged; every requirement holds exactly in every scenario"
+    return OPTIMAL, f"{raw.solver} converged; every requirement holds exactly in every scenario"

@@ -1,10 +1,12 @@
-"""``tune()``: gridded guess -> IPOPT -> exact check -> exchange, with an honest result.
+"""``tune()``: gridded guess -> NLP solve -> exact check -> exchange, with an honest result.
 
-The solver's own verdict and seaopt's are kept apart: IPOPT's ``return_status`` is kept
-verbatim and normalised through :data:`~seaopt.tuning.status.IPOPT_STATUS`; the design is
-then evaluated with the exact metrics and cross-checked with python-control. The result is
-``"optimal"`` only when IPOPT converged, every goal holds exactly in every scenario
-(including closed-loop stability) and python-control agrees.
+The NLP solver is CasADi's SQP with qpOASES, and IPOPT wherever it does not converge
+(:mod:`seaopt.tuning.backends`). The solver's own verdict and seaopt's are kept apart: its
+``return_status`` (IPOPT's vocabulary, which the SQP shares) is kept verbatim and normalised
+through :data:`~seaopt.tuning.status.IPOPT_STATUS`; the design is then evaluated with the
+exact metrics and cross-checked with python-control. The result is ``"optimal"`` only when
+the solver converged, every goal holds exactly in every scenario (including closed-loop
+stability) and python-control agrees.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from ..loop.controller import Design
 from ..loop.damping import DampingFit, kd_for_damping
 from ..problem import Grid, TuningProblem
 from ..problem.budgets import TIME_LIMIT, TIME_LIMIT_DEFAULT
+from .backends import Plugin
 from .exchange import refined, restarted
 from .guess import GridPoint, grid_guess, warm_guess
 from .nlp import Mode, NLPStructure, RawSolve, TuningNLP
@@ -96,6 +99,9 @@ class Tuner:
         Extra IPOPT options.
     time_limit_s : float
         Wall-time budget of each :meth:`tune` [s] (also IPOPT's ``max_wall_time`` per solve).
+    plugin : {"sqpmethod", "ipopt"}
+        The NLP solver: CasADi's SQP with qpOASES and IPOPT wherever it does not converge
+        (default), or IPOPT alone (:mod:`seaopt.tuning.backends`).
 
     Attributes
     ----------
@@ -105,8 +111,10 @@ class Tuner:
 
     def __init__(
         self, mode: Mode = "rule", damping: str = "at_least", ipopt_options: dict[str, Any] | None = None,
-        time_limit_s: float = TIME_LIMIT_S,
+        time_limit_s: float = TIME_LIMIT_S, plugin: Plugin = "sqpmethod",
     ) -> None:
+        if plugin not in ("sqpmethod", "ipopt"):
+            raise ValueError(f"plugin must be 'sqpmethod' or 'ipopt', got {plugin!r}")
         if mode not in ("rule", "free"):
             raise ValueError(f"mode must be 'rule' or 'free', got {mode!r}")
         if damping not in ("at_least", "equal"):
@@ -117,6 +125,7 @@ class Tuner:
         self.mode: Mode = mode
         self.damping = damping
         self.time_limit_s = float(time_limit_s)
+        self.plugin: Plugin = plugin
         self.ipopt_options = {"max_wall_time": self.time_limit_s, **dict(ipopt_options or {})}
         self.builds = 0
         self._nlps: dict[Any, TuningNLP] = {}
@@ -140,7 +149,8 @@ class Tuner:
         key = (problem.plant, problem.filt, structure, None if fit is None else fit.coef)
         built = key not in self._nlps
         if built:
-            self._nlps[key] = TuningNLP(problem, self.mode, fit, self.damping, self.ipopt_options)
+            self._nlps[key] = TuningNLP(problem, self.mode, fit, self.damping, self.ipopt_options,
+                                        plugin=self.plugin)
             self.builds += 1
         return self._nlps[key], built
 
@@ -252,7 +262,7 @@ class Tuner:
             ev = dataclasses.replace(ev, check=cross_check_plants(problem, ev.design, ev.scenarios,
                                                                   ev.variants, self.diagrams()))
         info = SolverInfo(
-            name=f"ipopt ({self.mode})",
+            name=f"{raw.solver} ({self.mode})",
             return_status=raw.return_status,
             outcome=IPOPT_STATUS.get(raw.return_status, "failure"),
             iterations=raw.iterations,
@@ -273,13 +283,14 @@ class Tuner:
         while True:
             nlp, built = self.nlp(work)
             run.rebuilt |= built
-            run.build_s += nlp.build_s if built else 0.0
+            before = 0.0 if built else nlp.build_s  # IPOPT, built on its first use, counts too
             contexts = [self.context(work, p) for p in points]
             # the samples with a start rule (e.g. the IAE's active zeros) are the first point's
             solved = self.solve_checked(nlp, work, [nlp.start(c) for c in contexts],
                                         max_exchanges=max_refinements - refinements,
                                         samples=nlp.start_samples(contexts[0]), deadline=run.deadline)
             run.raws += solved.solves
+            run.build_s += nlp.build_s - before
             run.evaluations.append(solved.evaluation)
             run.locally_infeasible |= any(IPOPT_STATUS.get(r.return_status) == "infeasible"
                                           for r in solved.solves)
@@ -343,6 +354,7 @@ def tune(
     restarts: int = RESTARTS,
     ipopt_options: dict[str, Any] | None = None,
     time_limit_s: float = TIME_LIMIT_S,
+    plugin: Plugin = "sqpmethod",
 ) -> TuneResult:
     """Tune the PD + DOB controller of ``problem`` (``docs/formulation.md`` section 5).
 
@@ -371,12 +383,15 @@ def tune(
         Wall-time budget [s] (default :data:`TIME_LIMIT_S`): no solve starts after it and IPOPT
         stops at it; the result then says so (``"feasible"`` with the best exactly feasible
         design found, else ``"solver_failure"``).
+    plugin : {"sqpmethod", "ipopt"}
+        The NLP solver (see :class:`Tuner`).
 
     Returns
     -------
     TuneResult
         Never ``"optimal"`` for a design the exact check or the cross-check rejects.
     """
-    return Tuner(mode=mode, damping=damping, ipopt_options=ipopt_options, time_limit_s=time_limit_s).tune(
+    return Tuner(mode=mode, damping=damping, ipopt_options=ipopt_options, time_limit_s=time_limit_s,
+                 plugin=plugin).tune(
         problem, guess_shape=guess_shape, starts=starts, max_refinements=max_refinements, check=check,
         restarts=restarts)

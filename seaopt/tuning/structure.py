@@ -49,10 +49,12 @@ class NLPStructure:
 
 @dataclass(frozen=True)
 class RawSolve:
-    """What IPOPT returned for one solve (before any exact check).
+    """What the NLP solver returned for one solve (before any exact check).
 
     ``multipliers`` maps every named row block to the largest ``|lambda|`` of its rows
-    (0 for an inactive block): which goals bind, and how much they cost.
+    (0 for an inactive block): which goals bind, and how much they cost. ``solver`` names the
+    solver whose result this is (``"sqpmethod+qpoases"``, ``"ipopt"``, or ``"exact bound"``
+    for a certificate found before any solve).
     """
 
     x: np.ndarray
@@ -69,3 +71,4 @@ class RawSolve:
     max_violation: float
     multipliers: dict[str, float]
     certificate: str | None = None
+    solver: str = "ipopt"
