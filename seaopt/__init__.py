@@ -16,10 +16,10 @@ from .goals import Requirements as Requirements
 from .loop.controller import BUTTERWORTH2 as BUTTERWORTH2
 from .loop.controller import Design as Design
 from .loop.controller import QFilter as QFilter
+from .loop.maps import MAPS as MAPS
 from .loop.model import TABLE1 as TABLE1
 from .loop.model import Load as Load
 from .loop.model import SEAParams as SEAParams
-from .loop.responses import MAPS as MAPS
 from .loop.responses import LoopSpec as LoopSpec
 from .loop.responses import frequency_response as frequency_response
 from .problem import TuningProblem as TuningProblem

@@ -19,7 +19,7 @@ from .json_form import check_dict, json_number, scenario_dict
 from .loop.controller import Design
 from .loop.damping import fit_damping_rule, kd_for_damping
 from .loop.data_coverage import DataCoverage, coverage
-from .loop.metrics import MetricGrid, ScenarioMetrics, scenario_metrics
+from .loop.metrics import MetricGrid, ScenarioMetrics, load_metrics, scenario_metrics
 from .loop.responses import LoopSpec
 from .problem import TuningProblem
 
@@ -135,8 +135,8 @@ def plant_scenarios(problem: TuningProblem, spec: LoopSpec, design: Design,
                     grid: MetricGrid | None = None) -> tuple[Scenario, ...]:
     """``design`` on the loop ``spec`` at every load of ``problem``, with its exact metrics."""
     weight = problem.objective.weight
-    return tuple(Scenario(spec, design, ld, scenario_metrics(spec, design, ld, weight, grid))
-                 for ld in problem.loads)
+    metrics = load_metrics(spec, design, problem.loads, weight, grid)
+    return tuple(Scenario(spec, design, ld, m) for ld, m in zip(problem.loads, metrics, strict=True))
 
 
 def design_point(problem: TuningProblem, design: Design, metrics: tuple[ScenarioMetrics, ...],

@@ -9,7 +9,8 @@ from conftest import SPECS
 from seaopt import Design, Load
 from seaopt.goals.batch import GuessBatch, batch_dc_value
 from seaopt.loop.batch_responses import batch_response
-from seaopt.loop.responses import MAPS, dc_value
+from seaopt.loop.maps import MAPS
+from seaopt.loop.responses import dc_value
 
 #: exact zeros of the tunables change the order of the DC limit (K_p = 0 is on the guess grid)
 KP = np.array([0.0, 0.0, 1.5, 3.0, 20.0, 7.0])

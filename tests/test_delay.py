@@ -15,9 +15,10 @@ from conftest import lumped_spec
 from seaopt.check import cross_check
 from seaopt.errors import ValidationError
 from seaopt.loop import systems
+from seaopt.loop.maps import MAPS
 from seaopt.loop.metrics import scenario_metrics, stability
 from seaopt.loop.model import Load
-from seaopt.loop.responses import MAPS, LoopSpec, frequency_response
+from seaopt.loop.responses import LoopSpec, frequency_response
 from seaopt.loop.responses_cx import casadi_map
 from seaopt.problem import load_problem
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN

@@ -16,8 +16,9 @@ from seaopt import load_problem
 from seaopt.loop import diagram, systems
 from seaopt.loop.controller import BUTTERWORTH2, Design
 from seaopt.loop.diagram import DIAGRAMS_KEPT, Diagrams
+from seaopt.loop.maps import MAPS
 from seaopt.loop.model import TABLE1, Load, lumped_actuator
-from seaopt.loop.responses import MAPS, LoopSpec, frequency_response
+from seaopt.loop.responses import LoopSpec, frequency_response
 from seaopt.tuning.solve import Tuner
 
 OMEGA = np.logspace(-1, 5, 120)  # rad/s

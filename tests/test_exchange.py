@@ -16,8 +16,8 @@ from numpy.testing import assert_allclose
 
 from seaopt.evaluate import evaluate
 from seaopt.goals.sampling import BAND_MARGIN, SPREAD, Samples, beside, moved
-from seaopt.loop.metrics import crossings
 from seaopt.loop.model import Load
+from seaopt.loop.refine import crossings
 from seaopt.loop.responses import dc_value, frequency_response
 from seaopt.problem import load_problem
 from seaopt.references import REPORT_DESIGN

@@ -19,11 +19,12 @@ from seaopt.errors import ProblemFileError, ValidationError
 from seaopt.evaluate import evaluate
 from seaopt.identify.simulated import chirp_frf, quiet_spec
 from seaopt.loop.frf_data import FRFData, write_frf_csv
+from seaopt.loop.maps import MAPS
 from seaopt.loop.measured import MeasuredPlant
 from seaopt.loop.measured_systems import map_function
 from seaopt.loop.model import Load, loaded_plant
 from seaopt.loop.poly import polyval
-from seaopt.loop.responses import MAPS, frequency_response
+from seaopt.loop.responses import frequency_response
 from seaopt.loop.responses_cx import casadi_map
 from seaopt.problem import load_problem
 from seaopt.references import PREVIOUS_DESIGN

@@ -10,8 +10,9 @@ from conftest import SPECS, lumped_spec
 from numpy.testing import assert_allclose
 
 from seaopt.loop.controller import Design
-from seaopt.loop.metrics import MetricGrid, crossings, peak, scenario_metrics, stability
+from seaopt.loop.metrics import MetricGrid, scenario_metrics, stability
 from seaopt.loop.model import TABLE1, Load
+from seaopt.loop.refine import crossings, peak
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
 
 # --- an independent evaluator: Table 1 polynomials typed in from formulation.md section 1 ---
@@ -197,3 +198,22 @@ def test_pd_only_has_no_origin_mode_and_no_dc_tracking():
     assert len(st.poles) == 4  # the loaded plant's order: the PD law adds no state
     m = scenario_metrics(spec, PREVIOUS_DESIGN, Load(I_l=0.04))
     assert m.dc_gain == 0.0 and math.isnan(m.bandwidth)
+
+
+@pytest.mark.parametrize("name", sorted(SPECS))
+def test_load_metrics_are_scenario_metrics_at_each_load(name):
+    from seaopt.loop.metrics import load_metrics
+
+    spec, loads = SPECS[name], (Load(I_l=0.04), Load(I_l=0.5, d_l=0.3), Load(I_l=10.0))
+    got = load_metrics(spec, PREVIOUS_DESIGN, loads, 0.3)
+    want = tuple(scenario_metrics(spec, PREVIOUS_DESIGN, ld, 0.3) for ld in loads)
+    # the nominal effort, computed once for all loads, is the same number as each scenario's own
+    # (repr: nan == nan is false, and a loop without a DOB has no transparency crossover)
+    assert repr(got) == repr(want)
+    assert load_metrics(spec, PREVIOUS_DESIGN, ()) == ()
+
+
+def test_a_given_nominal_effort_is_reported_as_given():
+    got = scenario_metrics(lumped_spec(), PREVIOUS_DESIGN, Load(I_l=0.5), effort_nominal_db=-3.0)
+    assert got.effort_nominal_db == -3.0
+    assert got.effort_loaded_db != -3.0

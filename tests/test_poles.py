@@ -15,7 +15,7 @@ import casadi as ca
 import numpy as np
 import pytest
 from conftest import SPECS, lumped_spec
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
@@ -242,3 +242,75 @@ def test_batch_stable_is_the_exact_verdict_design_by_design(name, load):
     assert np.array_equal(got, want)
     if name == "three_body" and load is not None:  # the loop the lumped plants never destabilise
         assert 20 < np.count_nonzero(~want) < 180  # both verdicts occur, so the comparison has teeth
+
+
+def _from_roots(roots: np.ndarray) -> np.ndarray:
+    return np.real(np.poly(roots))
+
+
+_MAGNITUDE = st.floats(1e-3, 1e3)  # an actuator loop's poles span about six decades [rad/s]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from([-1.0, 1.0]), _MAGNITUDE, st.one_of(st.just(0.0), _MAGNITUDE)),
+                min_size=1, max_size=5), st.floats(1e-6, 1e3))
+def test_routh_agrees_with_the_roots_wherever_it_decides(signed, scale):
+    from seaopt.loop.characteristic import routh_hurwitz
+
+    pairs = [(sign * a, b) for sign, a, b in signed]
+    # every root clear of the axis (relative to the largest), so rounding the coefficients keeps its side
+    size = max(abs(complex(a, b)) for a, b in pairs)
+    assume(all(abs(a) > 1e-6 * size for a, _ in pairs))
+    roots = np.concatenate([[complex(a, b), complex(a, -b)] if b > 0.0 else [complex(a, 0.0)]
+                            for a, b in pairs])
+    c = np.stack([scale * _from_roots(roots), -scale * _from_roots(roots)])
+    hurwitz, decided = routh_hurwitz(c)
+    want = all(a < 0.0 for a, _ in pairs)
+    for row in range(2):  # the sign of the leading coefficient does not matter
+        if decided[row]:
+            assert hurwitz[row] == want
+
+
+@pytest.mark.parametrize(("roots", "want"), [
+    ([-1.0, -2.0 + 3.0j, -2.0 - 3.0j], True),
+    ([-1.0, 0.5 + 3.0j, 0.5 - 3.0j], False),
+    ([-1.0, -2.0, -3.0, -4.0, -5.0, -6.0, -7.0], True),   # the guess's 7th degree
+    ([-1.0, -2.0, -3.0, -4.0, -5.0, -6.0, 7.0], False),
+    ([-1e-2, -1e4 + 1e5j, -1e4 - 1e5j, -3e3], True),      # an actuator's spread of scales
+])
+def test_routh_decides_clear_cases(roots, want):
+    from seaopt.loop.characteristic import routh_hurwitz
+
+    hurwitz, decided = routh_hurwitz(_from_roots(np.array(roots))[None, :])
+    assert decided[0]
+    assert hurwitz[0] == want
+
+
+@pytest.mark.parametrize("damping", [0.0, 1e-13, -1e-13])
+def test_routh_leaves_a_pole_on_the_axis_to_the_eigenvalues(damping):
+    from seaopt.loop.characteristic import routh_hurwitz
+
+    # (s^2 + 2 d s + 1)(s + 1): a pivot within rounding of zero, whose sign rounding may have set
+    c = np.polymul([1.0, 2.0 * damping, 1.0], [1.0, 1.0])[None, :]
+    hurwitz, decided = routh_hurwitz(c)
+    assert not decided[0]
+    assert not hurwitz[0]  # never claimed stable without a decision
+
+
+def test_batch_stable_decides_marginal_rows_by_their_roots(monkeypatch):
+    from seaopt.loop import characteristic as ch
+
+    spec = dataclasses.replace(SPECS[sorted(SPECS)[0]], delay=0.0)
+    kp, kd, wc = np.array([5.0, 12.0]), np.array([0.02, 0.03]), np.array([100.0, 400.0])
+    load = Load(I_l=0.5, d_l=0.3)
+    want = ch.batch_stable(spec, kp, kd, wc, load)
+    # Routh undecided everywhere: the companion eigenvalues give the same verdicts
+    def nothing(c):
+        return np.zeros(c.shape[0], bool), np.zeros(c.shape[0], bool)
+
+    monkeypatch.setattr(ch, "routh_hurwitz", nothing)
+    calls = []
+    original = ch.companion_roots
+    monkeypatch.setattr(ch, "companion_roots", lambda c: calls.append(c.shape[0]) or original(c))
+    assert np.array_equal(ch.batch_stable(spec, kp, kd, wc, load), want)
+    assert calls == [2]

@@ -11,15 +11,14 @@ from numpy.testing import assert_allclose
 
 from seaopt.loop.characteristic import characteristic_polynomial
 from seaopt.loop.controller import Design
+from seaopt.loop.maps import MAPS, return_difference
 from seaopt.loop.model import Load
 from seaopt.loop.responses import (
-    MAPS,
     build_factors,
     dc_value,
     frequency_response,
     frequency_responses,
     response_function,
-    return_difference,
 )
 from seaopt.loop.responses_cx import casadi_map
 from seaopt.references import PREVIOUS_DESIGN as PREVIOUS
@@ -226,3 +225,16 @@ def test_frequency_response_at_zero_is_the_dc_limit(name):
     assert h[0] == dc_value(spec, name, design, load)  # the limit itself, not 0/0
     if np.isfinite(h[0]):  # and the response tends to it (H_dy vanishes like s at a free load's DC)
         assert_allclose(h[1], h[0], rtol=1e-5, atol=1e-8)
+
+
+@pytest.mark.parametrize("load", LOADS, ids=LOAD_IDS)
+@pytest.mark.parametrize("name", sorted(SPECS))
+def test_dc_values_are_each_maps_dc_value(name, load):
+    from seaopt.loop.responses import dc_values
+
+    spec = SPECS[name]
+    got = dc_values(spec, MAPS, PREVIOUS, load)
+    assert list(got) == list(MAPS)
+    want = [dc_value(spec, m, PREVIOUS, load) for m in MAPS]
+    # one assembly of the leading terms for all: the same limits, to the bit
+    np.testing.assert_array_equal([got[m] for m in MAPS], want)

@@ -6,22 +6,18 @@ import dataclasses
 
 import numpy as np
 
-from seaopt.goals.context import StartContext
 from seaopt.loop.controller import Design
-from seaopt.loop.metrics import MetricGrid, margins, scenario_metrics, stability
+from seaopt.loop.metrics import MetricGrid, margins, stability
 from seaopt.loop.responses import response_function
 from seaopt.problem import load_problem
 from seaopt.tuning.nlp import TuningNLP
 from seaopt.tuning.solve import backed_off
-from seaopt.tuning.start import soft_start
+from seaopt.tuning.start import start_context
 
 
 def _rows(nlp, problem, design, prefix):
     """Values of the NLP rows named ``prefix[i]`` at ``design``, one array per load."""
-    spec = problem.spec()
-    metrics = tuple(scenario_metrics(spec, design, ld) for ld in problem.loads)
-    point = scenario_metrics(spec, design, problem.objective.design_load)
-    x = nlp.start(StartContext(design, metrics, point, soft_start(problem, design, metrics)))
+    x = nlp.start(start_context(problem, design))
     g = np.asarray(nlp.functions["g"](x, nlp.parameters(backed_off(problem)))).ravel()
     named = {blk.name: blk.index for blk in nlp.builder.rows}
     return [g[named[f"{prefix}[{i}]"]] for i in range(len(problem.loads)) if f"{prefix}[{i}]" in named]

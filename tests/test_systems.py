@@ -27,13 +27,10 @@ from scipy.optimize import linear_sum_assignment
 from seaopt.loop import systems
 from seaopt.loop.characteristic import characteristic_polynomial
 from seaopt.loop.controller import BUTTERWORTH2, Design, QFilter
+from seaopt.loop.maps import MAPS
 from seaopt.loop.model import TABLE1, Actuator, Load, lumped_actuator, three_body_actuator
 from seaopt.loop.poly import real_coeffs
-from seaopt.loop.responses import (
-    MAPS,
-    LoopSpec,
-    frequency_response,
-)
+from seaopt.loop.responses import LoopSpec, frequency_response
 from seaopt.loop.responses_cx import casadi_map
 
 OMEGA = np.logspace(-1, 5, 300)  # rad/s

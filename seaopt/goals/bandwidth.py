@@ -24,8 +24,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..loop.controller import Design
-from ..loop.metrics import MetricGrid, bandwidth, crossings
+from ..loop.metrics import MetricGrid, bandwidth
 from ..loop.model import Load
+from ..loop.refine import crossings
 from ..loop.responses import LoopSpec, dc_value, response_function
 from ..loop.sampled import db
 from .base import Goal, Sense
@@ -49,7 +50,7 @@ def dip_bottom(spec: LoopSpec, design: Design, load: Load, below: float) -> floa
     """Bottom [rad/s] of the first dip of ``|H_ry|`` through half power, if it recovers below ``below``.
 
     The dip runs from the first crossing (down through ``|H_ry(0)| / sqrt(2)``) to the
-    next (back up); both are root-found (:func:`seaopt.loop.metrics.crossings`) and the
+    next (back up); both are root-found (:func:`seaopt.loop.refine.crossings`) and the
     bottom is a bounded search between them. ``None`` when ``|H_ry|`` does not come
     back above half power below ``below``: then no sample can be missing there.
     """

@@ -14,9 +14,10 @@ import numpy as np
 
 from ..loop.batch_responses import batch_factors, batch_response
 from ..loop.controller import Design
+from ..loop.maps import MAP_FUNCTIONS
 from ..loop.model import Load
 from ..loop.poly import Leading
-from ..loop.responses import MAP_FUNCTIONS, LoopSpec, build_factors
+from ..loop.responses import LoopSpec, build_factors
 from ..loop.sampled import first_crossings
 
 __all__ = ["GuessBatch"]

@@ -1,7 +1,7 @@
 """Frequency-dependent bounds on any closed-loop map (systune's LoopShape / WeightedGain).
 
 A problem file gives any number of ``[[requirements.bound]]`` entries, each on one map of
-:data:`seaopt.loop.responses.MAPS`, as either
+:data:`seaopt.loop.maps.MAPS`, as either
 
 - a curve: ``omega = [...]`` [rad/s] and ``db = [...]``, piecewise linear in ``log omega``;
   the bound holds on ``[omega[0], omega[-1]]`` only; or
@@ -29,8 +29,10 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ValidationError
-from ..loop.metrics import OMEGA_INF, MetricGrid
-from ..loop.responses import MAPS, dc_value, response_function
+from ..loop.maps import MAPS
+from ..loop.metrics import MetricGrid
+from ..loop.refine import OMEGA_INF
+from ..loop.responses import dc_value, response_function
 from ..loop.sampled import db
 from .base import BACKOFF, Goal, Sense
 from .batch import GuessBatch

@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from ..loop.controller import Design
-from ..loop.metrics import ScenarioMetrics
+from ..loop.metrics import LoopCrossings, ScenarioMetrics
 from ..loop.model import Load
 from ..loop.responses import LoopSpec
 from ..loop.responses_cx import casadi_dc_value, casadi_map
@@ -39,11 +39,15 @@ class Scenario:
 
 @dataclass(frozen=True)
 class StartContext:
-    """A start design with its exact metrics: per scenario and at the design load."""
+    """A start design with its exact crossings: per scenario and at the design load.
+
+    The start rules read crossings (:class:`~seaopt.loop.metrics.LoopCrossings`); a soft goal's
+    exact value at the start is read once, into ``soft``.
+    """
 
     design: Design
-    scenarios: tuple[ScenarioMetrics, ...]
-    design_point: ScenarioMetrics
+    scenarios: tuple[LoopCrossings, ...]
+    design_point: LoopCrossings
     #: the worst normalised value of the soft goals at the design (the start of ``t``)
     soft: float = 1.0
     #: the same design on each plant variant (``scenarios`` there are the variant's)

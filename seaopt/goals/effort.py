@@ -24,7 +24,8 @@ import numpy as np
 
 from ..errors import ValidationError
 from ..loop.controller import Design
-from ..loop.metrics import MetricGrid, peak
+from ..loop.metrics import MetricGrid
+from ..loop.refine import peak
 from ..loop.responses import LoopSpec, dc_value, response_function
 from ..loop.sampled import db
 from .base import Goal, Sense

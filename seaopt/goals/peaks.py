@@ -17,7 +17,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..loop.metrics import MetricGrid, peak
+from ..loop.metrics import MetricGrid
+from ..loop.refine import peak
 from ..loop.responses import dc_value, response_function
 from ..loop.sampled import db
 from .base import Goal, Sense

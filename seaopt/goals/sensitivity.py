@@ -29,7 +29,8 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ValidationError
-from ..loop.metrics import MetricGrid, peak
+from ..loop.metrics import MetricGrid
+from ..loop.refine import peak
 from ..loop.responses import dc_value, response_function
 from ..loop.sampled import db
 from .base import Goal, Sense, check_level

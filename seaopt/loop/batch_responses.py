@@ -1,6 +1,6 @@
 """Many designs at once: the maps of :mod:`seaopt.loop.responses`, evaluated with numpy broadcasting.
 
-The same written-once formulas (:data:`~seaopt.loop.responses.MAP_FUNCTIONS`) on arrays of designs,
+The same written-once formulas (:data:`~seaopt.loop.maps.MAP_FUNCTIONS`) on arrays of designs,
 and the step responses of :func:`seaopt.loop.step.step_polynomials` from poles and residues
 (:func:`batch_step`), for the gridded initial guess (:class:`seaopt.goals.batch.GuessBatch`).
 """
@@ -11,8 +11,9 @@ import math
 
 import numpy as np
 
+from .maps import Factors, map_formula
 from .model import Load
-from .responses import Factors, LoopSpec, array_factors, factor_polynomials, load_pair, map_formula
+from .responses import LoopSpec, array_factors, factor_polynomials, load_pair
 from .step import step_polynomials
 
 __all__ = ["batch_factors", "batch_response", "batch_step"]

@@ -18,7 +18,11 @@ from .responses import LoopSpec
 from .sampled import expected_origin_poles
 
 __all__ = ["characteristic_polynomial", "characteristic_coefficients", "coefficient_rows", "companion_roots",
-           "batch_stable"]
+           "routh_hurwitz", "batch_stable"]
+
+#: a pivot of the Routh array decides only above this multiple of the magnitude it was computed from
+#: (its rounding error is ~1e-16 of that, times the growth of the rows before it)
+ROUTH_CLEARANCE = 1e-8
 
 
 def characteristic_polynomial(spec: LoopSpec, design: Design, load: Load | None) -> np.ndarray:
@@ -33,7 +37,7 @@ def characteristic_polynomial(spec: LoopSpec, design: Design, load: Load | None)
     :func:`seaopt.loop.metrics.stability`). Its roots are the poles of the minimal loop
     (plant with the factor ``s``
     cancelled, controller of order ``deg D_q + deg N_n``). A test holds
-    ``chi(jw)`` to ``D(jw) D_q D_p N_n`` from :func:`seaopt.loop.responses.return_difference`.
+    ``chi(jw)`` to ``D(jw) D_q D_p N_n`` from :func:`seaopt.loop.maps.return_difference`.
     """
     pair = None if load is None else (load.I_l, load.d_l)
     chi = characteristic_coefficients(spec, design.Kp, design.Kd, design.wc, pair)
@@ -95,6 +99,46 @@ def companion_roots(c: np.ndarray) -> np.ndarray:
     return np.linalg.eigvals(comp).astype(complex)
 
 
+def routh_hurwitz(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Routh's test of every row of ``c`` (highest power first): ``(hurwitz, decided)``, per row.
+
+    A polynomial with ``c[0] > 0`` has every root in ``Re < 0`` exactly when the first column of
+    its Routh array is positive. Each pivot is a difference of products; it *decides* only when it
+    is clear of zero by :data:`ROUTH_CLEARANCE` of the magnitudes it was formed from, so that
+    rounding cannot have changed its sign. ``hurwitz`` is meaningful where ``decided`` is true;
+    elsewhere (a pivot within rounding of zero, a vanishing leading coefficient) the caller needs
+    the roots. A quarter of the cost of the eigenvalues on the guess's 100 rows of 7th degree.
+    """
+    rows, cols = c.shape
+    lead = c[:, :1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = c / lead
+    width = cols // 2 + 1
+    top, bottom = np.zeros((rows, width)), np.zeros((rows, width))
+    top[:, : (cols + 1) // 2], bottom[:, : cols // 2] = c[:, 0::2], c[:, 1::2]
+    top_mag, bottom_mag = np.abs(top), np.abs(bottom)
+    hurwitz = np.all(c > 0.0, axis=1)  # necessary: every coefficient positive
+    decided = np.isfinite(c).all(axis=1) & (lead[:, 0] != 0.0)
+    # an undecided row may divide by a zero pivot; its values are never read
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for _ in range(cols - 2):  # the pivot of row 1, 2, ... of the array, and the row below it
+            pivot = bottom[:, 0]
+            decided &= np.abs(pivot) > ROUTH_CLEARANCE * bottom_mag[:, 0]
+            hurwitz &= pivot > 0.0
+            ratio = top[:, :1] / pivot[:, None]
+            nxt = np.zeros((rows, width))
+            nxt_mag = np.zeros((rows, width))
+            nxt[:, :-1] = top[:, 1:] - ratio * bottom[:, 1:]
+            nxt_mag[:, :-1] = top_mag[:, 1:] + np.abs(ratio) * bottom_mag[:, 1:]
+            top, bottom, top_mag, bottom_mag = bottom, nxt, bottom_mag, nxt_mag
+        pivot = bottom[:, 0]
+        decided &= np.abs(pivot) > ROUTH_CLEARANCE * bottom_mag[:, 0]
+        hurwitz &= pivot > 0.0
+    # a coefficient <= 0 settles it whatever the pivots: the polynomial is not Hurwitz
+    decided |= np.isfinite(c).all(axis=1) & (lead[:, 0] != 0.0) & ~np.all(c > 0.0, axis=1)
+    return hurwitz & decided, decided
+
+
 def batch_stable(spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
                  load: Load | None) -> np.ndarray:
     """The delay-free stability verdict of many designs at once, one boolean per design.
@@ -103,7 +147,8 @@ def batch_stable(spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
     has ``Re < 0`` once the origin poles the load explains
     (:func:`seaopt.loop.sampled.expected_origin_poles`) are taken out, and exactly those sit at
     the origin. Exact zeros are counted on the coefficients, not found by an eigenvalue routine; the
-    other roots are the eigenvalues of the stacked companion matrices (one LAPACK call).
+    other roots decide by :func:`routh_hurwitz` where its first column is clear of zero, and as the
+    eigenvalues of the stacked companion matrices (one LAPACK call) where it is not.
     """
     c = coefficient_rows(spec, Kp, Kd, wc, load)
     n = c.shape[0]
@@ -117,8 +162,11 @@ def batch_stable(spec: LoopSpec, Kp: np.ndarray, Kd: np.ndarray, wc: np.ndarray,
         return explained
     abscissa = np.full(n, np.inf)
     lead = explained & (c[:, 0] != 0.0)
-    if np.any(lead):
-        abscissa[lead] = np.max(companion_roots(c[lead]).real, axis=1)
+    hurwitz, decided = routh_hurwitz(c)
+    abscissa[lead & decided] = np.where(hurwitz[lead & decided], -np.inf, np.inf)
+    undecided = lead & ~decided
+    if np.any(undecided):
+        abscissa[undecided] = np.max(companion_roots(c[undecided]).real, axis=1)
     for i in np.flatnonzero(explained & ~lead):  # a leading coefficient that vanishes here only
         roots = np.roots(c[i])
         abscissa[i] = float(np.max(roots.real)) if roots.size else -np.inf

@@ -7,7 +7,7 @@ refined by a bounded scalar search around the best grid point, and stability
 comes from the roots of the closed-loop characteristic polynomial.
 
 Grid caveat: two crossings within one grid cell (1.2 % in frequency by
-default) leave no sign change on the grid; :func:`crossings` refines every
+default) leave no sign change on the grid; :func:`seaopt.loop.refine.crossings` refines every
 local minimum of ``|g|`` that has none and brackets the pair when one is
 there. Only a function that crosses a level and back *twice* within two grid
 cells could still escape; :mod:`seaopt.check` cross-checks every metric with
@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,7 +27,8 @@ import numpy as np
 from .characteristic import characteristic_polynomial
 from .controller import Design
 from .model import Load
-from .responses import LoopSpec, dc_value, grid_responses, response_function
+from .refine import crossings, peak
+from .responses import LoopSpec, dc_value, dc_values, grid_responses, response_function
 from .sampled import db, expected_origin_poles
 
 __all__ = [
@@ -35,13 +36,14 @@ __all__ = [
     "Crossover",
     "Stability",
     "ScenarioMetrics",
-    "crossings",
-    "peak",
     "stability",
     "margins",
     "bandwidth",
     "transparency_crossover",
     "scenario_metrics",
+    "load_metrics",
+    "LoopCrossings",
+    "loop_crossings",
     "nominal_effort_db",
     "objective_value",
 ]
@@ -72,100 +74,6 @@ class MetricGrid:
 
 
 Response = Callable[[np.ndarray], np.ndarray]
-
-
-def crossings(g: Callable[[np.ndarray], np.ndarray], omega: np.ndarray,
-              values: np.ndarray | None = None) -> list[float]:
-    """Every sign change of the real function ``g`` on ``omega``, root-found in ``log omega``.
-
-    Sign changes between neighbouring grid points are bracketed directly. A pair of
-    crossings that fits between grid points (a shallow dip of ``|H|`` through a level,
-    say) leaves no sign change on the grid, so every grid point where ``|g|`` has a
-    local minimum without a sign change beside it, and where the parabola through it
-    and its neighbours comes within half of its value of zero, is refined by a bounded
-    search; if ``g`` changes sign there, both crossings are bracketed on either side
-    of that extremum. Exact zeros on grid points count once. Returned in increasing order.
-    ``values``: ``g(omega)`` when the caller has it already.
-    """
-    from scipy.optimize import minimize_scalar
-
-    values = g(omega) if values is None else values
-    logw = np.log(omega)
-
-    def h(x: float) -> float:
-        return float(g(np.array([math.exp(x)]))[0])
-
-    out = [float(w) for w in omega[values == 0.0]]
-    brackets = [(logw[i], logw[i + 1]) for i in np.flatnonzero(values[:-1] * values[1:] < 0.0)]
-    mag, sign = np.abs(values), np.sign(values)
-    hidden = ((mag[1:-1] < mag[:-2]) & (mag[1:-1] <= mag[2:])
-              & (sign[:-2] == sign[1:-1]) & (sign[1:-1] == sign[2:]) & (sign[1:-1] != 0.0))
-    for j in np.flatnonzero(hidden) + 1:
-        s = float(sign[j])
-        y0, y1, y2 = s * values[j - 1], s * values[j], s * values[j + 1]
-        curv, slope = 0.5 * (y0 + y2) - y1, 0.5 * (y2 - y0)
-        if not curv > 0.0 or y1 - slope * slope / (4.0 * curv) > 0.5 * y1:
-            continue  # the parabola through the three samples stays well clear of zero
-        res = minimize_scalar(lambda x, s=s: s * h(x), bounds=(logw[j - 1], logw[j + 1]), method="bounded",
-                              options={"xatol": 1e-12})
-        if res.fun < 0.0:  # g crosses zero and back between logw[j - 1] and logw[j + 1]
-            brackets += [(logw[j - 1], float(res.x)), (float(res.x), logw[j + 1])]
-    out += [_root(h, lo, hi) for lo, hi in brackets]
-    return sorted(out)
-
-
-def _root(h: Callable[[float], float], lo: float, hi: float) -> float:
-    """The crossing in ``[lo, hi]`` (log frequency) as a frequency [rad/s].
-
-    The bracket comes from vectorised values; a one-frequency call of the same map may round
-    differently, so where it sees no sign change the crossing is within rounding of an end:
-    the end with the smaller ``|h|`` is returned instead of letting Brent's method fail.
-    """
-    from scipy.optimize import brentq
-
-    a, b = h(lo), h(hi)
-    if a == 0.0 or b == 0.0 or (a > 0.0) == (b > 0.0):
-        return math.exp(lo if abs(a) <= abs(b) else hi)
-    return math.exp(brentq(h, lo, hi, xtol=1e-13, rtol=1e-13))
-
-
-def peak(h: Response, omega: np.ndarray, dc: float, at_infinity: bool = False,
-         values: np.ndarray | None = None) -> tuple[float, float]:
-    """Supremum of ``|h(jw)|`` over ``w >= 0``: ``(value, omega_at_peak)``.
-
-    The grid maximum is refined by a bounded search between its neighbours;
-    the DC limit ``dc`` counts too (frequency 0), and with ``at_infinity`` (a
-    continuous-time map; a sampled one is periodic) so does the value at
-    :data:`OMEGA_INF` (returned as ``omega = inf``): a map that is largest at DC or
-    approaches its supremum as ``w -> inf`` (the nominal effort tends to
-    ``lambda + K_p`` from below) is not under-estimated. ``values``: ``h(omega)`` when the
-    caller has it already.
-    """
-    from scipy.optimize import minimize_scalar
-
-    mag = np.abs(h(omega) if values is None else values)
-    i = int(np.argmax(mag))
-    best, where = float(mag[i]), float(omega[i])
-    if 0 < i < len(omega) - 1:
-        res = minimize_scalar(
-            lambda x: -float(np.abs(h(np.array([math.exp(x)])))[0]),
-            bounds=(math.log(omega[i - 1]), math.log(omega[i + 1])),
-            method="bounded",
-            options={"xatol": 1e-12},
-        )
-        if -res.fun > best:
-            best, where = float(-res.fun), math.exp(res.x)
-    if abs(dc) >= best:
-        best, where = abs(dc), 0.0
-    at_inf = float(np.abs(h(np.array([OMEGA_INF])))[0]) if at_infinity else -math.inf
-    if at_inf > best:
-        return at_inf, math.inf
-    return best, where
-
-
-#: frequency [rad/s] standing for ``w -> inf`` in :func:`peak`: far above any mode of an actuator loop,
-#: where a proper rational map is at its limit to ~1e-10 (relative) and float64 still holds its powers
-OMEGA_INF = 1e12
 
 
 @dataclass(frozen=True)
@@ -280,6 +188,48 @@ def objective_value(weight: float, omega_b: float, omega_0db: float) -> float:
 
 
 @dataclass(frozen=True)
+class LoopCrossings:
+    """The crossings of one design at one load: what a start of the NLP reads (no peaks, no poles).
+
+    The fields of :class:`ScenarioMetrics` of the same names, computed the same way.
+    """
+
+    I_l: float
+    d_l: float
+    dc_gain: float
+    bandwidth: float
+    w0db: float
+    crossovers: tuple[Crossover, ...]
+    phase_crossovers: tuple[tuple[float, float], ...]
+
+    @classmethod
+    def of(cls, m: ScenarioMetrics) -> LoopCrossings:
+        """The crossings of full metrics ``m``."""
+        return cls(m.I_l, m.d_l, m.dc_gain, m.bandwidth, m.w0db, m.crossovers, m.phase_crossovers)
+
+
+def loop_crossings(spec: LoopSpec, design: Design, load: Load,
+                   grid: MetricGrid | None = None) -> LoopCrossings:
+    """:class:`LoopCrossings` of ``design`` at ``load``: half the work of :func:`scenario_metrics`."""
+    omega = (grid or MetricGrid()).omega()
+    names = ("H_ry", "H_qly", "L")
+    resp = {n: _response(spec, n, design, load) for n in names}
+    return _crossings(load, omega, resp, grid_responses(spec, names, design, omega, load),
+                      dc_value(spec, "H_ry", design, load))
+
+
+def _crossings(load: Load, omega: np.ndarray, resp: dict[str, Response], on: dict[str, np.ndarray],
+               dc_ry: float) -> LoopCrossings:
+    cross, phase_cross = margins(resp["L"], omega, on["L"])
+    return LoopCrossings(
+        I_l=load.I_l, d_l=load.d_l, dc_gain=dc_ry,
+        bandwidth=bandwidth(resp["H_ry"], dc_ry, omega, on["H_ry"]),
+        w0db=transparency_crossover(resp["H_qly"], omega, on["H_qly"]),
+        crossovers=cross, phase_crossovers=phase_cross,
+    )
+
+
+@dataclass(frozen=True)
 class ScenarioMetrics:
     """Exact metrics of one design in one load scenario.
 
@@ -326,7 +276,8 @@ def nominal_effort_db(spec: LoopSpec, design: Design, omega: np.ndarray | None =
 
 
 def scenario_metrics(
-    spec: LoopSpec, design: Design, load: Load, weight: float = 0.5, grid: MetricGrid | None = None
+    spec: LoopSpec, design: Design, load: Load, weight: float = 0.5, grid: MetricGrid | None = None,
+    effort_nominal_db: float | None = None,
 ) -> ScenarioMetrics:
     """All exact metrics of ``design`` at ``load``.
 
@@ -342,16 +293,20 @@ def scenario_metrics(
         Objective weight ``w`` of report eq. 14.
     grid : MetricGrid, optional
         Bracketing grid (default :class:`MetricGrid`).
+    effort_nominal_db : float, optional
+        :func:`nominal_effort_db` of ``design`` on ``grid`` when the caller has it (it does not
+        depend on the load; :func:`load_metrics` computes it once for all loads).
     """
     omega = (grid or MetricGrid()).omega()
     names = ("H_ry", "H_dy", "H_ny", "H_ru", "H_qly", "L")
     resp = {n: _response(spec, n, design, load) for n in names}
     on = grid_responses(spec, names, design, omega, load)  # one evaluation of the factors for all
-    dc = {n: dc_value(spec, n, design, load) for n in ("H_ry", "H_dy", "H_ny", "H_ru")}
-    cross, phase_cross = margins(resp["L"], omega, on["L"])
-    w_b = bandwidth(resp["H_ry"], dc["H_ry"], omega, on["H_ry"])
-    w_0 = transparency_crossover(resp["H_qly"], omega, on["H_qly"])
-    gm = min((g for _, g in phase_cross), key=abs, default=math.inf)
+    dc = dc_values(spec, ("H_ry", "H_dy", "H_ny", "H_ru"), design, load)
+    if effort_nominal_db is None:
+        effort_nominal_db = nominal_effort_db(spec, design, omega)
+    c = _crossings(load, omega, resp, on, dc["H_ry"])
+    cross, w_b, w_0 = c.crossovers, c.bandwidth, c.w0db
+    gm = min((g for _, g in c.phase_crossovers), key=abs, default=math.inf)
 
     def sup(name: str) -> float:
         return peak(resp[name], omega, dc[name], True, on[name])[0]
@@ -367,12 +322,21 @@ def scenario_metrics(
         phase_margin_deg=min((c.pm_deg for c in cross), default=math.inf),
         delay_margin_s=min((c.dm_s for c in cross), default=math.inf),
         gain_margin_db=gm,
-        effort_nominal_db=nominal_effort_db(spec, design, omega),
+        effort_nominal_db=effort_nominal_db,
         effort_loaded_db=float(db(effort_loaded)),
         peak_ry_db=float(db(sup("H_ry"))),
         peak_dy_db=float(db(sup("H_dy"))),
         peak_ny_db=float(db(sup("H_ny"))),
         objective=objective_value(weight, w_b, w_0),
         crossovers=cross,
-        phase_crossovers=phase_cross,
+        phase_crossovers=c.phase_crossovers,
     )
+
+
+def load_metrics(spec: LoopSpec, design: Design, loads: Sequence[Load], weight: float = 0.5,
+                 grid: MetricGrid | None = None) -> tuple[ScenarioMetrics, ...]:
+    """:func:`scenario_metrics` of ``design`` at every load, in order (the nominal effort computed once)."""
+    if not loads:
+        return ()
+    effort = nominal_effort_db(spec, design, (grid or MetricGrid()).omega())
+    return tuple(scenario_metrics(spec, design, ld, weight, grid, effort) for ld in loads)

@@ -22,10 +22,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .controller import Design
+from .maps import h_qly
 from .metrics import MetricGrid
 from .model import Load
 from .poly import Rational
-from .responses import LoopSpec, evaluate_factors, factor_polynomials, h_qly, response_function
+from .responses import LoopSpec, evaluate_factors, factor_polynomials, response_function
 
 __all__ = ["Passivity", "port_cosine", "port_impedance", "real_part_roots", "passivity"]
 

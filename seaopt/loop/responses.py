@@ -1,10 +1,11 @@
-"""Closed-loop maps of the PD + DOB torque loop, written once (formulation.md section 3).
+"""Evaluating the closed-loop maps of the PD + DOB torque loop (formulation.md section 3).
 
-Each map is one function of a :class:`Factors` record: the plant, the
-nominal model, the filter and the PD law as *values* of some arithmetic type.
-Three evaluators supply those values:
+The maps are written once, as formulas of a :class:`~seaopt.loop.maps.Factors` record
+(:mod:`seaopt.loop.maps`); :class:`LoopSpec` is the loop they belong to, and this module supplies
+the factors' values in each arithmetic:
 
-- :func:`frequency_response` - numpy complex arrays on a frequency grid;
+- :func:`frequency_response` - numpy complex arrays on a frequency grid (:func:`response_function`
+  also Python complex numbers at one frequency, for root finding);
 - :func:`seaopt.loop.responses_cx.casadi_map` - CasADi ``(re, im)`` pairs
   (:class:`seaopt.loop.cx.Cx`), symbolic in ``Kp, Kd, wc``, the load and the frequency;
 - :func:`dc_value` / :func:`seaopt.loop.responses_cx.casadi_dc_value` - leading terms at
@@ -13,10 +14,6 @@ Three evaluators supply those values:
 
 A fourth, independent route (the block diagram in python-control) lives in
 :mod:`seaopt.loop.systems`; the tests hold all of them to each other.
-
-The return difference is written ``D = (1 - Q) + P (Q / P_n + C)`` rather
-than ``1 + delta Q + P C``: the two are equal, but every term of the former
-vanishes like ``s`` at the origin for a free load, so nothing cancels there.
 """
 
 from __future__ import annotations
@@ -30,14 +27,13 @@ from typing import Any
 import numpy as np
 
 from .controller import Design, QFilter, check_proper, feedforward_gain
+from .maps import Factors, map_formula
 from .measured import Correction, MeasuredPlant
 from .model import Actuator, Load, check_nonnegative, loaded_plant
 from .poly import Leading, polymul, polyval
 
 __all__ = [
-    "MAPS",
     "LoopSpec",
-    "Factors",
     "FactorPolynomials",
     "factor_polynomials",
     "evaluate_factors",
@@ -45,18 +41,13 @@ __all__ = [
     "response_function",
     "array_factors",
     "grid_responses",
-    "MAP_FUNCTIONS",
+    "dc_values",
     "frequency_response",
     "frequency_responses",
-    "map_formula",
     "load_pair",
     "delay_factor",
     "dc_value",
 ]
-
-#: Names of the closed-loop maps, in a fixed order.
-MAPS = ("H_ry", "H_dy", "H_ny", "H_ru", "H_qly", "L", "S", "T", "H_nu")
-
 
 @dataclass(frozen=True)
 class LoopSpec:
@@ -100,25 +91,6 @@ class LoopSpec:
     def correction(self) -> Correction | None:
         """``measured / model`` of the measured plant (``None`` without one; made once per model, delay)."""
         return None if self.measured is None else self.measured.correction(self.actuator, self.delay)
-
-
-@dataclass(frozen=True)
-class Factors:
-    """The building blocks of every map, as values of one arithmetic type.
-
-    ``P`` is the loaded plant (``P_n``-like for the nominal loop), ``Pact`` the
-    load-locked actuator, ``Pql`` the load-motion-to-torque map, ``Sq = 1 - Q``
-    and ``gain = lambda + K_p``.
-    """
-
-    P: Any
-    Pn: Any
-    Pact: Any
-    Pql: Any
-    Q: Any
-    Sq: Any
-    C: Any
-    gain: Any
 
 
 Ratio = Callable[[Sequence[Any], Sequence[Any]], Any]
@@ -209,84 +181,6 @@ def build_factors(
     multiplies the plant as the controller sees it, never the model ``P_n`` inside the DOB.
     """
     return evaluate_factors(factor_polynomials(spec, Kp, Kd, wc, load), ratio, delay, measured)
-
-
-def return_difference(f: Factors) -> Any:
-    """``D = 1 + delta Q + P C``; ``1 + L = D / (1 - Q)``."""
-    return f.Sq + f.P * (f.Q / f.Pn + f.C)
-
-
-def h_ry(f: Factors) -> Any:
-    """Reference tracking ``H_ry = (lambda + K_p) P / D``."""
-    return f.gain * f.P / return_difference(f)
-
-
-def h_dy(f: Factors) -> Any:
-    """Input-disturbance rejection ``H_dy = (1 - Q) P / D``."""
-    return f.Sq * f.P / return_difference(f)
-
-
-def h_ny(f: Factors) -> Any:
-    """Measurement-noise transmission ``H_ny = -P (C + Q P_n^-1) / D``."""
-    return -(f.P * (f.C + f.Q / f.Pn)) / return_difference(f)
-
-
-def h_ru(f: Factors) -> Any:
-    """Effort ``H_ru = (lambda + K_p) / D`` (plant input per reference)."""
-    return f.gain / return_difference(f)
-
-
-def h_qly(f: Factors) -> Any:
-    """Transparency ``H_qly = (1 - Q) P_ql / (1 + P_n C)``: torque per imposed load motion.
-
-    Written with the load-locked actuator ``Pact`` in place of ``P`` in ``D``;
-    for the lumped model ``Pact = P_n`` and the denominator is ``1 + P_n C``.
-    """
-    return f.Sq * f.Pql / (f.Sq + f.Pact * (f.Q / f.Pn + f.C))
-
-
-def loop_gain(f: Factors) -> Any:
-    """Loop gain broken at the plant input ``L = P (C + Q P_n^-1) / (1 - Q)``."""
-    return f.P * (f.C + f.Q / f.Pn) / f.Sq
-
-
-def sensitivity(f: Factors) -> Any:
-    """Sensitivity at the plant input ``S = 1 / (1 + L) = (1 - Q) / D``."""
-    return f.Sq / return_difference(f)
-
-
-def complementary(f: Factors) -> Any:
-    """Complementary sensitivity ``T = L / (1 + L) = P (C + Q P_n^-1) / D`` (``T = -H_ny``)."""
-    return f.P * (f.C + f.Q / f.Pn) / return_difference(f)
-
-
-def h_nu(f: Factors) -> Any:
-    """Noise to command ``H_nu = -(C + Q P_n^-1) / D``: what torque-sensor noise does to ``u``.
-
-    The PD differentiates the measured torque, so for ``K_d > 0`` it grows like ``K_d w``.
-    """
-    return -(f.C + f.Q / f.Pn) / return_difference(f)
-
-
-MAP_FUNCTIONS: dict[str, Callable[[Factors], Any]] = {
-    "H_ry": h_ry,
-    "H_dy": h_dy,
-    "H_ny": h_ny,
-    "H_ru": h_ru,
-    "H_qly": h_qly,
-    "L": loop_gain,
-    "S": sensitivity,
-    "T": complementary,
-    "H_nu": h_nu,
-}
-
-
-def map_formula(name: str) -> Callable[[Factors], Any]:
-    """The formula of map ``name`` (one of :data:`MAPS`) on :class:`Factors`; ``ValueError`` otherwise."""
-    try:
-        return MAP_FUNCTIONS[name]
-    except KeyError:
-        raise ValueError(f"unknown map {name!r}; choose one of {', '.join(MAPS)}") from None
 
 
 def load_pair(load: Load | None) -> tuple[float, float] | None:
@@ -403,6 +297,12 @@ def dc_value(spec: LoopSpec, name: str, design: Design, load: Load | None = None
     For a free load the plant, ``1 - Q`` and ``D`` all vanish at the origin;
     the limit is taken on leading terms, never as 0/0.
     """
-    fn = map_formula(name)
+    return dc_values(spec, (name,), design, load)[name]
+
+
+def dc_values(spec: LoopSpec, names: Sequence[str], design: Design,
+              load: Load | None = None) -> dict[str, float]:
+    """:func:`dc_value` of several maps, by name, from one assembly of the leading terms."""
+    formulas = {name: map_formula(name) for name in names}
     f = build_factors(spec, Leading.ratio, design.Kp, design.Kd, design.wc, load_pair(load))
-    return float(Leading.lift(fn(f)).limit())
+    return {name: float(Leading.lift(fn(f)).limit()) for name, fn in formulas.items()}

@@ -1,6 +1,6 @@
 """The closed-loop maps of :mod:`seaopt.loop.responses` evaluated in CasADi, for the tuning NLP.
 
-The same written-once formulas (:func:`seaopt.loop.responses.map_formula`) on CasADi values:
+The same written-once formulas (:func:`seaopt.loop.maps.map_formula`) on CasADi values:
 ``(re, im)`` pairs (:class:`seaopt.loop.cx.Cx`) for the frequency responses, and leading terms
 (:class:`seaopt.loop.poly.Leading`) with CasADi coefficients for the exact DC limits.
 """
@@ -13,8 +13,9 @@ from typing import Any
 import casadi as ca
 
 from .cx import Cx
+from .maps import map_formula
 from .poly import Leading
-from .responses import LoopSpec, build_factors, map_formula
+from .responses import LoopSpec, build_factors
 
 __all__ = ["casadi_map", "cx_polyval", "casadi_dc_value"]
 

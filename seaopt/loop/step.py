@@ -288,7 +288,7 @@ class StepResponse:
             return a if fa == 0.0 else b
         if (fa > 0.0) == (fb > 0.0):
             # the bracket came from other values (the knots) that rounded differently: the crossing
-            # is within rounding of an end, as in seaopt.loop.metrics.crossings
+            # is within rounding of an end, as in seaopt.loop.refine.crossings
             return a if abs(fa) <= abs(fb) else b
         if self.modal_ok:
             ma, mb = modal(a), modal(b)

@@ -76,8 +76,9 @@ from .diagram import (  # re-exported (__all__)
     load_block,
     pd_block,
 )
+from .maps import MAPS
 from .model import Load
-from .responses import MAPS, LoopSpec
+from .responses import LoopSpec
 from .statespace import (  # re-exported (__all__)
     channel_response,
     modal_response,
@@ -196,7 +197,7 @@ def map_response(
     spec : LoopSpec
         Loop structure.
     name : str
-        One of :data:`seaopt.loop.responses.MAPS`.
+        One of :data:`seaopt.loop.maps.MAPS`.
     design : Design
         Tunables.
     omega : array_like

@@ -10,8 +10,9 @@ import numpy as np
 
 from ..errors import ValidationError
 from ..loop.controller import Design
+from ..loop.maps import MAPS
 from ..loop.model import Load
-from ..loop.responses import MAPS, LoopSpec, frequency_response
+from ..loop.responses import LoopSpec, frequency_response
 from ._common import DESIGN_STYLES, MAP_TITLES, MAP_UNITS, load_colours, load_matplotlib, magnitude_db
 
 if TYPE_CHECKING:
@@ -82,7 +83,7 @@ def bode_family(
     spec : LoopSpec or sequence of LoopSpec
         Loop structure, or one per design (e.g. with and without the DOB).
     name : str
-        One of :data:`seaopt.loop.responses.MAPS`.
+        One of :data:`seaopt.loop.maps.MAPS`.
     designs : sequence of Design
         1 to 4 designs, drawn solid, dashed, dotted, dash-dotted.
     loads : sequence of Load

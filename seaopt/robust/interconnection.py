@@ -21,9 +21,10 @@ import numpy as np
 
 from ..errors import ValidationError
 from ..loop.controller import Design
+from ..loop.maps import Factors
 from ..loop.model import Actuator
 from ..loop.poly import polyval
-from ..loop.responses import Factors, LoopSpec, build_factors, frequency_response
+from ..loop.responses import LoopSpec, build_factors, frequency_response
 from .uncertainty import (
     DEFAULT_RANGE,
     LoadRange,
@@ -202,7 +203,7 @@ def worst_case_gain(m11: np.ndarray, m12: np.ndarray, m21: np.ndarray, m22: np.n
 
 
 def nominal_factors(spec: LoopSpec, design: Design, omega: np.ndarray) -> Factors:
-    """The nominal loop's :class:`~seaopt.loop.responses.Factors` as numpy arrays on ``j omega``."""
+    """The nominal loop's :class:`~seaopt.loop.maps.Factors` as numpy arrays on ``j omega``."""
     s = 1j * np.asarray(omega, dtype=float)
 
     def ratio(num: Any, den: Any) -> np.ndarray:

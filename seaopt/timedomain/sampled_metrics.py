@@ -15,8 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..loop.controller import Design, QFilter
-from ..loop.metrics import Crossover, bandwidth, margins, peak
+from ..loop.metrics import Crossover, bandwidth, margins
 from ..loop.model import Load
+from ..loop.refine import peak
 from ..problem import TuningProblem
 from .exact_loop import DiscreteLoop, discrete_loop
 from .simulation_spec import SimulationSpec

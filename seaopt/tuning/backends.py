@@ -74,14 +74,13 @@ def ipopt_options(mode: str, extra: dict[str, Any]) -> dict[str, Any]:
 class Solved:
     """One solve's outputs and statistics, and which solver produced them.
 
-    ``solve_s`` [s] counts every attempt (an SQP that did not converge, then IPOPT), not the
-    build of a solver made on first use (see :attr:`Solvers.build_s`).
+    The caller times the solve (:meth:`seaopt.tuning.nlp.TuningNLP.solve`, without the build of
+    a solver made on first use: :attr:`Solvers.build_s`).
     """
 
     solution: dict[str, Any]
     stats: dict[str, Any]
     solver: str
-    solve_s: float
 
 
 class Solvers:
@@ -139,12 +138,10 @@ class Solvers:
 
     def solve(self, **arguments: Any) -> Solved:
         """Solve with ``arguments`` (``x0``, ``p``, ``lbx``, ...), each solver in :meth:`order`."""
-        elapsed = 0.0
         order = self.order()
         for plugin in order:
             last = plugin == order[-1]
             solver = self.function(plugin)
-            t0 = time.perf_counter()
             try:
                 solution = solver(**arguments)
                 # after a NaN in a callback the SQP leaves no status, and stats() raises
@@ -153,10 +150,8 @@ class Solvers:
                 if last:
                     raise
                 continue
-            finally:
-                elapsed += time.perf_counter() - t0
             if stats.get("success", False) or last:
-                return Solved(solution, stats, _label(plugin, self._sqp_options), elapsed)
+                return Solved(solution, stats, _label(plugin, self._sqp_options))
         raise ValueError("no solver to run")  # order() is never empty
 
 
