@@ -21,13 +21,41 @@ import scipy
 
 from seaopt import Load, load_problem
 
-__all__ = ["machine", "git_state", "jsonable", "md_table", "STEP_CASES", "step_case", "warm_tunes"]
+__all__ = ["machine", "host", "speed_probe", "QUIET_PROBE_MS", "git_state", "jsonable", "md_table",
+           "STEP_CASES", "step_case", "warm_tunes"]
 
 HERE = Path(__file__).resolve().parent
 
 
+#: :func:`speed_probe` on this project's 2-core machine when nothing else ran on its host [ms]; the
+#: host is shared, and the same probe took up to 2.2 times as long on busy hours of the same day
+QUIET_PROBE_MS = 20.0
+
+
+def speed_probe(repeats: int = 7) -> float:
+    """A fixed pure-Python loop (one million additions), the median of ``repeats`` runs [ms].
+
+    Absolute timings scale with it: a run whose probe is 1.5x :data:`QUIET_PROBE_MS` ran on a host
+    that was that much slower, whatever seaopt did.
+    """
+    times = []
+    for _ in range(repeats):
+        t0, total = time.perf_counter(), 0
+        for i in range(1_000_000):
+            total += i
+        times.append(time.perf_counter() - t0)
+    return 1e3 * sorted(times)[repeats // 2]
+
+
+def host(m: dict[str, Any]) -> str:
+    """``m`` (:func:`machine`) in words: CPU, cores, load average and the speed probe against a quiet run."""
+    return (f"{m['cpu']}, {m['cores']} cores, load average {m['load_average'][0]:.2f} at start, speed probe "
+            f"{m['speed_probe_ms']:.0f} ms ({m['speed_probe_ms'] / QUIET_PROBE_MS:.2f}x a quiet host's "
+            f"{QUIET_PROBE_MS:.0f} ms)")
+
+
 def machine() -> dict[str, Any]:
-    """CPU, cores, load and library versions of this run."""
+    """CPU, cores, load, the host's speed (:func:`speed_probe`) and library versions of this run."""
     cpu = platform.processor() or "unknown"
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -37,6 +65,7 @@ def machine() -> dict[str, Any]:
     except OSError:
         pass
     return {"cpu": cpu, "cores": os.cpu_count(), "load_average": list(os.getloadavg()),
+            "speed_probe_ms": speed_probe(),
             "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
             "casadi": casadi.__version__, "platform": platform.platform(), "seaopt_git": git_state()}
 

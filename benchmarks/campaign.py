@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _common import HERE, jsonable, machine, md_table
+from _common import HERE, git_state, jsonable, machine, md_table
 
 from seaopt.campaign import FAMILIES, TIME_LIMIT_S, catalogue, draw_case, run_case
 from seaopt.errors import SeaoptError
@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     new = set(seeds)
     records = [r for r in recorded(args.out, args.family) if r["seed"] not in new] if args.merge else []
     text = ""
-    task = functools.partial(one, family=args.family, code=machine()["seaopt_git"])
+    task = functools.partial(one, family=args.family, code=git_state())
     # multiprocessing.Pool, not ProcessPoolExecutor: the executor's max_tasks_per_child hung on
     # Python 3.11 once its first workers retired (no replacements were started)
     spawn = multiprocessing.get_context("spawn")

@@ -150,7 +150,7 @@ def summary(runs: dict[str, list[float]]) -> dict[str, Any]:
 
 
 def markdown(runs: dict[str, list[float]], meta: dict[str, Any]) -> str:
-    from _common import md_table  # benchmarks/_common.py, beside this script
+    from _common import host, md_table  # benchmarks/_common.py, beside this script
 
     s = meta["summary"]
     rows = [[name, f"{statistics.median(v):.3f}", f"{min(v):.3f}", f"{max(v):.3f}"]
@@ -159,7 +159,7 @@ def markdown(runs: dict[str, list[float]], meta: dict[str, Any]) -> str:
     lines = [
         f"## CLI wall time: `seaopt tune {meta['problem']}`",
         "",
-        f"Machine: {m['cpu']}, {m['cores']} cores, load average {m['load_average'][0]:.2f} at the start; "
+        f"Machine: {host(m)}; "
         f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, casadi {m['casadi']}, "
         f"control {meta['control']}; seaopt {m['seaopt_git']}. {meta['repeats']} fresh processes each.",
         "",

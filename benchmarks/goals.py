@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from _common import HERE, STEP_CASES, jsonable, machine, md_table, step_case, warm_tunes
+from _common import HERE, STEP_CASES, host, jsonable, machine, md_table, step_case, warm_tunes
 
 from seaopt import Tuner, load_problem
 
@@ -116,8 +116,7 @@ def markdown(rows: list[dict[str, Any]], steps: list[dict[str, Any]], meta: dict
                   "The paper problem at one load with one step goal at a level where it binds (the cases of "
                   "`tests/test_goals.py`), measured as above; the step goals' target is a solve under 50 ms.",
                   "", step_table, ""]
-    parts += [f"Machine: {meta['machine']['cpu']}, {meta['machine']['cores']} cores, load "
-              f"{meta['machine']['load_average'][0]:.2f}.", ""]
+    parts += [f"Machine: {host(meta['machine'])}.", ""]
     return "\n".join(parts)
 
 

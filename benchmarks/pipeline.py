@@ -40,7 +40,7 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-from _common import jsonable, machine, md_table  # benchmarks/_common.py, beside this script
+from _common import host, jsonable, machine, md_table  # benchmarks/_common.py, beside this script
 from scipy import optimize
 
 from seaopt import evaluate
@@ -284,8 +284,8 @@ def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
     m = meta["machine"]
     head = [
         "## Verified designs, end to end (`benchmarks/pipeline.py`)", "",
-        f"{meta['repeats']} repeats, interleaved; {m['cpu']}, {m['cores']} cores, load average "
-        f"{m['load_average'][0]:.2f} at start; total {meta['total_s']:.0f} s; seaopt {m['seaopt_git']}.", "",
+        f"{meta['repeats']} repeats, interleaved; {host(m)}; total {meta['total_s']:.0f} s; "
+        f"seaopt {m['seaopt_git']}.", "",
         "tune = `Tuner.tune` with the NLP built (guess, solves and exchanges, exact metrics, python-control "
         "cross-check); warm = the same from the last design; solve = one solve from the guess's start with "
         "seaopt's solver (CasADi's SQP with qpOASES; IPOPT only where it does not converge); ipopt = the "

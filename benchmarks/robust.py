@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from _common import HERE, jsonable, machine, md_table
+from _common import HERE, host, jsonable, machine, md_table
 
 from seaopt import Tuner, load_problem
 from seaopt.references import CENTAURO_I_G, PREVIOUS_DESIGN
@@ -118,7 +118,7 @@ def markdown(data: dict[str, Any]) -> str:
         f"Every design on the three-body plant (I_g = {CENTAURO_I_G} kg m^2, the problem's load 0.04 kg m^2) "
         f"and over the box at 3 loads ({data['comparison_samples']} Monte-Carlo samples each):", "",
         rows, "",
-        f"Machine: {m['cpu']}, {m['cores']} cores, load {m['load_average'][0]:.2f}.", ""])
+        f"Machine: {host(m)}.", ""])
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -44,7 +44,7 @@ from typing import Any
 
 import casadi
 import numpy as np
-from _common import jsonable, machine, md_table  # benchmarks/_common.py, beside this script
+from _common import host, jsonable, machine, md_table  # benchmarks/_common.py, beside this script
 
 from seaopt import evaluate
 from seaopt.loop.damping import DampingFit
@@ -222,8 +222,7 @@ def markdown(sweeps: list[dict[str, Any]], meta: dict[str, Any]) -> str:
            "seaopt's solver (CasADi's SQP with qpOASES, IPOPT where it does not converge) and, beside it, "
            "IPOPT alone on the same NLP from the same start.", "",
            f"paper.toml; one fresh process per size; solve time = median of {meta['args']['repeats']} solves "
-           f"after one build; memory = peak RSS growth ({meta['memory_method']}); {m['cpu']}, "
-           f"{m['cores']} cores, load average {m['load_average'][0]:.2f} at start; "
+           f"after one build; memory = peak RSS growth ({meta['memory_method']}); {host(m)}; "
            f"total {meta['total_s']:.0f} s; seaopt {m['seaopt_git']}.", ""]
     for s in sweeps:
         out += [f"### {LABELS[s['kind']]}", ""]

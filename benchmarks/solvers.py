@@ -44,7 +44,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _common import jsonable, machine, md_table  # benchmarks/_common.py, beside this script
+from _common import host, jsonable, machine, md_table  # benchmarks/_common.py, beside this script
 from scipy import optimize, sparse
 
 from seaopt import evaluate
@@ -406,7 +406,7 @@ def markdown(summary: list[dict[str, Any]], problems: list[dict[str, Any]], meta
         f"{len(problems)} problems, up to {a['repeats']} repeats per cell (budget {a['budget']} s per cell, "
         f"solver order shuffled per repeat, seed {a['seed']}), brute force {a['brute']} x {a['brute']}, "
         f"grid points {a['grid_points'] or 'as in the files'}; "
-        f"{m['cpu']}, {m['cores']} cores, load average {m['load_average'][0]:.2f} at start; "
+        f"{host(m)}; "
         f"total {meta['total_s']:.0f} s; seaopt {m['seaopt_git']}.",
         "success = the solver says converged AND the returned design is exactly feasible; gap = "
         "(objective - best known) / best known over exactly feasible designs; ratio = median solve time "

@@ -55,7 +55,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _common import jsonable, machine, md_table  # benchmarks/_common.py, beside this script
+from _common import host, jsonable, machine, md_table  # benchmarks/_common.py, beside this script
 
 from seaopt import evaluate
 from seaopt.evaluate import cross_check_plants
@@ -221,8 +221,8 @@ def markdown(
     out = ["## Pareto sweep: one NLP re-solved vs rebuilt (`benchmarks/sweep.py`)", "",
            f"paper.toml (grid of {meta['args']['grid_points'] or 200} points), {meta['n_weights']} weights "
            f"({meta['args']['spacing']} spacing) x "
-           f"{meta['n_efforts']} effort bounds = {n} solves per way; {m['cpu']}, {m['cores']} cores, "
-           f"load average {m['load_average'][0]:.2f} at start; script total {meta['total_s']:.0f} s; "
+           f"{meta['n_efforts']} effort bounds = {n} solves per way; {host(m)}; "
+           f"script total {meta['total_s']:.0f} s; "
            f"seaopt {m['seaopt_git']}.", "",
            "better / worse than rebuild: points where this way's design is exactly feasible and the "
            "rebuild's is not or has a higher objective (and vice versa).", ""]

@@ -24,7 +24,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from _common import HERE, STEP_CASES, jsonable, machine, md_table, step_case, warm_tunes
+from _common import HERE, STEP_CASES, host, jsonable, machine, md_table, step_case, warm_tunes
 
 from seaopt import Tuner, load_problem
 from seaopt.cli.threads import THREAD_VARIABLES
@@ -90,8 +90,7 @@ def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
         f"Each problem tuned with its NLP built, {meta['repeats']} tunes per process, {meta['blocks']} "
         "alternating processes with the default environment and with `OPENBLAS_NUM_THREADS`, "
         "`OMP_NUM_THREADS` and `MKL_NUM_THREADS` = 1, as the CLI runs (medians).", "", table, "",
-        f"Machine: {meta['machine']['cpu']}, {meta['machine']['cores']} cores, load "
-        f"{meta['machine']['load_average'][0]:.2f}.", ""])
+        f"Machine: {host(meta['machine'])}.", ""])
 
 
 def main(argv: list[str] | None = None) -> int:

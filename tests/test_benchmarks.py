@@ -57,6 +57,8 @@ def test_quick_run(name, load, tmp_path, capsys):
     assert md.strip() in printed  # the table printed is the table written
     data = json.loads((tmp_path / f"{name}.json").read_text())
     assert data["machine"]["cores"] >= 1
+    if name != "campaign":  # every timed table says how fast the host was while it ran
+        assert data["machine"]["speed_probe_ms"] > 0.0 and "speed probe" in md
     if name == "solvers":
         solvers = {row["solver"]: row for row in data["summary"]}
         assert solvers["ipopt-exact"]["success_rate"] == 1.0
