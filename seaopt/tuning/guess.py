@@ -192,10 +192,10 @@ def grid_guess(
     land = landscape(problem, kd_of, *grid_bounds(problem, shape))
     viol = land.violation.ravel()
     obj = land.objective.ravel()
-    points = tuple(
-        GridPoint(float(a), float(c), float(e), float(o), float(v), bool(v == 0.0 and np.isfinite(o)))
-        for a, c, e, o, v in zip(land.Kp.ravel(), land.Kd.ravel(), land.wc.ravel(), obj, viol, strict=True)
-    )
+    columns = (land.Kp.ravel().tolist(), land.Kd.ravel().tolist(), land.wc.ravel().tolist(), obj.tolist(),
+               viol.tolist())  # Python floats in one call each, not one numpy scalar at a time
+    points = tuple(GridPoint(a, c, e, o, v, v == 0.0 and math.isfinite(o))
+                   for a, c, e, o, v in zip(*columns, strict=True))
     feasible = [p for p in points if p.feasible]
     if feasible:
         starts = tuple(sorted(feasible, key=lambda p: p.objective)[:k])

@@ -42,6 +42,7 @@ arguments, so changing any of them re-solves without rebuilding.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from typing import Any
@@ -100,7 +101,8 @@ class TuningNLP:
     plant_states : list of dict
         The per-goal state of each plant variant's builder (:meth:`RowBuilder.for_plant`).
     functions : dict of str to casadi.Function
-        ``f(x, p)``, ``g(x, p)``, ``grad_f(x, p)`` and ``jac_g(x, p)`` for other solvers.
+        ``f(x, p)``, ``g(x, p)``, ``grad_f(x, p)`` and ``jac_g(x, p)`` for other solvers (made on
+        first use, outside :attr:`build_s`).
     solvers : Solvers
         The CasADi solvers a solve runs.
     extension : Extension or None
@@ -135,6 +137,17 @@ class TuningNLP:
         self._build(problem, ipopt_options or {}, extension)
         self._build_s = time.perf_counter() - t0 - self.solvers.build_s
         self.solves = 0
+
+    @functools.cached_property
+    def functions(self) -> dict[str, ca.Function]:
+        """``f``, ``g``, ``grad_f`` and ``jac_g`` of ``(x, p)`` for other solvers (made on first use)."""
+        x, p, f, g = (self._nlp[k] for k in ("x", "p", "f", "g"))
+        return {
+            "f": ca.Function("f", [x, p], [f]),
+            "g": ca.Function("g", [x, p], [g]),
+            "grad_f": ca.Function("grad_f", [x, p], [ca.gradient(f, x)]),
+            "jac_g": ca.Function("jac_g", [x, p], [ca.jacobian(g, x)]),
+        }
 
     @property
     def build_s(self) -> float:
@@ -181,12 +194,7 @@ class TuningNLP:
         fg = ca.cse(ca.vertcat(f, *g))
         f = fg[0]
         nlp = {"x": x, "p": p, "f": f, "g": fg[1:]}
-        self.functions = {
-            "f": ca.Function("f", [x, p], [f]),
-            "g": ca.Function("g", [x, p], [nlp["g"]]),
-            "grad_f": ca.Function("grad_f", [x, p], [ca.gradient(f, x)]),
-            "jac_g": ca.Function("jac_g", [x, p], [ca.jacobian(nlp["g"], x)]),
-        }
+        self._nlp = nlp
         self.solvers = Solvers(nlp, self.plugin, ipopt_options_of(st.mode, ipopt_options),
                                self._plugin_options, self._fallback)
         self._lbg = np.concatenate(lbg) if lbg else np.zeros(0)
