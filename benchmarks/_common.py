@@ -27,9 +27,9 @@ __all__ = ["machine", "host", "speed_probe", "QUIET_PROBE_MS", "git_state", "jso
 HERE = Path(__file__).resolve().parent
 
 
-#: :func:`speed_probe` on this project's 2-core machine when nothing else ran on its host [ms]; the
-#: host is shared, and the same probe took up to 2.2 times as long on busy hours of the same day
-QUIET_PROBE_MS = 20.0
+#: the fastest :func:`speed_probe` seen on this project's 2-core machine (2026-12-24) [ms]; its host is
+#: shared, and within the same hour the probe took from 39 to 116 ms with nothing else running here
+QUIET_PROBE_MS = 39.0
 
 
 def speed_probe(repeats: int = 7) -> float:
@@ -48,10 +48,10 @@ def speed_probe(repeats: int = 7) -> float:
 
 
 def host(m: dict[str, Any]) -> str:
-    """``m`` (:func:`machine`) in words: CPU, cores, load average and the speed probe against a quiet run."""
+    """``m`` (:func:`machine`) in words: CPU, cores, load average and the speed probe against the fastest."""
+    probe = m["speed_probe_ms"]
     return (f"{m['cpu']}, {m['cores']} cores, load average {m['load_average'][0]:.2f} at start, speed probe "
-            f"{m['speed_probe_ms']:.0f} ms ({m['speed_probe_ms'] / QUIET_PROBE_MS:.2f}x a quiet host's "
-            f"{QUIET_PROBE_MS:.0f} ms)")
+            f"{probe:.0f} ms ({probe / QUIET_PROBE_MS:.2f}x the fastest seen here, {QUIET_PROBE_MS:.0f} ms)")
 
 
 def machine() -> dict[str, Any]:
@@ -126,7 +126,7 @@ def step_case(goal: str, load: tuple[float, float], levels: dict[str, Any]) -> A
 
 
 def warm_tunes(tuner: Any, problem: Any, repeats: int) -> tuple[list[float], list[float], Any]:
-    """``repeats`` tunes on ``tuner`` (its NLP built): walls [s], IPOPT shares [s], the last result."""
+    """``repeats`` tunes on ``tuner`` (its NLP built): walls [s], the solver's shares [s], the last result."""
     walls, ipopt, result = [], [], None
     for _ in range(repeats):
         t0 = time.perf_counter()

@@ -2,11 +2,12 @@
 
 seaopt's linear algebra is on small matrices; OpenBLAS's worker threads only compete for the
 cores (``seaopt/cli/threads.py``, which the CLI uses). A BLAS reads its thread count when it
-loads, and IPOPT's (inside casadi) loads with the first solver, so each setting runs in its own
+loads, and the solvers' (inside casadi) load with the first solver, so each setting runs in its own
 process: the default environment, and ``OPENBLAS_NUM_THREADS = OMP_NUM_THREADS = MKL_NUM_THREADS
 = 1``, alternating ``--blocks`` times. In each, every problem is tuned once (the build), then
-``--repeats`` times on the built NLP. Reported: medians of IPOPT's share and of the whole verified
-design (gridded guess, IPOPT, exact check, python-control cross-check). Writes ``threads.json``
+``--repeats`` times on the built NLP. Reported: medians of the NLP solver's share (CasADi's SQP,
+IPOPT where it does not converge) and of the whole verified design (gridded guess, solves, exact
+check, python-control cross-check). Writes ``threads.json``
 and ``threads.md`` to ``--out``. Not a timed test.
 
     python benchmarks/threads.py             # paper, paper_sensitivity, paper_step, each step goal alone
@@ -39,7 +40,7 @@ def _cases(quick: bool) -> list[tuple[str, Any]]:
 
 
 def measure(quick: bool, repeats: int) -> dict[str, dict[str, list[float]]]:
-    """In this process: per problem, the build, then ``repeats`` tunes (walls and IPOPT shares [s])."""
+    """In this process: per problem, the build, then ``repeats`` tunes (walls and solver shares [s])."""
     out = {}
     for label, problem in _cases(quick):
         tuner = Tuner()
@@ -80,7 +81,7 @@ def bench(quick: bool, repeats: int, blocks: int) -> list[dict[str, Any]]:
 
 def markdown(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
     table = md_table(
-        ["problem", "IPOPT [ms], default", "IPOPT [ms], one thread", "verified design [ms], default",
+        ["problem", "solve [ms], default", "solve [ms], one thread", "verified design [ms], default",
          "verified design [ms], one thread", "default / one thread"],
         [[r["problem"], f"{r['default']['ipopt_ms']:.1f}", f"{r['one thread']['ipopt_ms']:.1f}",
           f"{r['default']['tune_ms']:.0f}", f"{r['one thread']['tune_ms']:.0f}", f"{r['ratio']:.2f}x"]
