@@ -238,6 +238,14 @@ class RowBuilder:
             return  # a soft goal cannot make the problem infeasible; a variant's: see for_plant
         self.certificates.append(rule)
 
+    def multipliers(self, lam_g: np.ndarray, lam_x: np.ndarray) -> dict[str, float]:
+        """The largest ``|lambda|`` of each row block, and of each owned bound as ``"<owner>:bound"``."""
+        lam, lam_b = np.abs(np.ravel(lam_g)), np.abs(np.ravel(lam_x))
+        out = {blk.name: float(np.max(lam[blk.index], initial=0.0)) for blk in self.rows}
+        for variable, owner in self.bound_owners.items():
+            out[f"{owner}:bound"] = float(np.max(lam_b[self.x_index(variable)], initial=0.0))
+        return out
+
     def x_index(self, name: str) -> slice:
         """Where the variable block ``name`` sits in ``x`` (after :meth:`layout`)."""
         return next(b.index for b in self.variables if b.name == self.prefix + name)

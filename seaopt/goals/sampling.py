@@ -44,9 +44,14 @@ def bands(points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 BAND_MARGIN = 1e-6
 
 
+def _cluster(values: np.ndarray, at: float, upper: float) -> np.ndarray:
+    """``at`` and its neighbours ``SPREAD`` away, within ``[min(values), upper]``."""
+    return np.clip(at * np.array([1.0 - SPREAD, 1.0, 1.0 + SPREAD]), values.min(), upper)
+
+
 def moved(values: np.ndarray, at: float, upper: float) -> np.ndarray:
     """``values`` with the three nearest to ``at`` (in log) replaced by ``at`` and its neighbours."""
-    new = np.clip(at * np.array([1.0 - SPREAD, 1.0, 1.0 + SPREAD]), values.min(), upper)
+    new = _cluster(values, at, upper)
     keep = np.argsort(np.abs(np.log(values / at)))[new.size:]
     return np.sort(np.concatenate([values[keep], new]))
 
@@ -61,7 +66,7 @@ def beside(values: np.ndarray, at: float, upper: float) -> np.ndarray:
     """
     distance = np.abs(np.log(values / at))
     near = distance < 4.0 * SPREAD
-    new = np.clip(at * np.array([1.0 - SPREAD, 1.0, 1.0 + SPREAD]), values.min(), upper)
+    new = _cluster(values, at, upper)
     if not near.any() or np.count_nonzero(~near) < new.size:
         return moved(values, at, upper)
     order = np.argsort(np.where(near, np.inf, distance))  # the cluster last: it is not replaced

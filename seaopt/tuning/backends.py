@@ -25,7 +25,7 @@ from typing import Any, Literal
 
 import casadi as ca
 
-__all__ = ["Plugin", "SQP_OPTIONS", "Solved", "Solvers", "ipopt_options"]
+__all__ = ["Plugin", "SQP_OPTIONS", "Solved", "Solvers", "check_plugin", "ipopt_options"]
 
 Plugin = Literal["sqpmethod", "ipopt"]
 
@@ -49,6 +49,12 @@ SQP_OPTIONS: dict[str, Any] = {
     # rarely does (warm starts at a vertex of another problem cycle to any limit): IPOPT takes over
     "max_iter": 30,
 }
+
+
+def check_plugin(plugin: str) -> None:
+    """Raise ``ValueError`` unless ``plugin`` names one of the solvers (:data:`Plugin`)."""
+    if plugin not in ("sqpmethod", "ipopt"):
+        raise ValueError(f"plugin must be 'sqpmethod' or 'ipopt', got {plugin!r}")
 
 
 def ipopt_options(mode: str, extra: dict[str, Any]) -> dict[str, Any]:
@@ -108,8 +114,7 @@ class Solvers:
 
     def __init__(self, nlp: dict[str, Any], plugin: Plugin, ipopt: dict[str, Any],
                  sqp: dict[str, Any] | None = None, fallback: bool = True) -> None:
-        if plugin not in ("sqpmethod", "ipopt"):
-            raise ValueError(f"plugin must be 'sqpmethod' or 'ipopt', got {plugin!r}")
+        check_plugin(plugin)
         self.plugin = plugin
         self.fallback = fallback
         self._nlp = nlp

@@ -67,7 +67,7 @@ from .structure import Mode, NLPStructure, RawSolve
 __all__ = ["Mode", "NLPStructure", "TuningNLP", "RawSolve", "PROVEN_INFEASIBLE"]
 
 class TuningNLP:
-    """A built CasADi/IPOPT tuning problem that re-solves with new parameters.
+    """A built CasADi tuning problem that re-solves with new parameters.
 
     Parameters
     ----------
@@ -136,7 +136,6 @@ class TuningNLP:
         self.extension: Extension | None = None
         self._build(problem, ipopt_options or {}, extension)
         self._build_s = time.perf_counter() - t0 - self.solvers.build_s
-        self.solves = 0
 
     @functools.cached_property
     def functions(self) -> dict[str, ca.Function]:
@@ -373,12 +372,7 @@ class TuningNLP:
         gval = np.asarray(sol["g"]).ravel()
         viol = float(max(0.0, np.max(lbg - gval, initial=0.0), np.max(gval - self._ubg, initial=0.0)))
         viol = max(viol, float(np.max(np.maximum(lbx - x, x - ubx), initial=0.0)))
-        lam = np.abs(np.asarray(sol["lam_g"]).ravel())
-        multipliers = {blk.name: float(np.max(lam[blk.index], initial=0.0)) for blk in self.builder.rows}
-        lam_x = np.abs(np.asarray(sol["lam_x"]).ravel())
-        for variable, owner in self.builder.bound_owners.items():
-            at = self.builder.x_index(variable)
-            multipliers[f"{owner}:bound"] = float(np.max(lam_x[at], initial=0.0))
+        multipliers = self.builder.multipliers(np.asarray(sol["lam_g"]), np.asarray(sol["lam_x"]))
         # IPOPT relaxes bounds by ~1e-8 internally (and does not project failed solves back)
         x = np.clip(x, lbx, ubx)
         return self._raw(x, float(sol["f"]), str(stats.get("return_status", "unknown")),
@@ -388,7 +382,6 @@ class TuningNLP:
     def _raw(self, x: np.ndarray, objective: float, status: str, success: bool, iterations: int,
              elapsed: float, viol: float, multipliers: dict[str, float], certificate: str | None,
              solver: str = "exact bound") -> RawSolve:
-        self.solves += 1
         at = self.builder.x_index
         return RawSolve(
             x=x, Kp=float(x[at("Kp")][0]), Kd=float(self._kd(x)), wc=float(math.exp(x[at("log_wc")][0])),

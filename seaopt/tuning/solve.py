@@ -28,7 +28,7 @@ from ..loop.controller import Design
 from ..loop.damping import DampingFit, kd_for_damping
 from ..problem import Grid, TuningProblem
 from ..problem.budgets import TIME_LIMIT, TIME_LIMIT_DEFAULT
-from .backends import Plugin
+from .backends import Plugin, check_plugin
 from .exchange import refined, restarted
 from .guess import GridPoint, grid_guess, warm_guess
 from .nlp import Mode, NLPStructure, RawSolve, TuningNLP
@@ -113,8 +113,7 @@ class Tuner:
         self, mode: Mode = "rule", damping: str = "at_least", ipopt_options: dict[str, Any] | None = None,
         time_limit_s: float = TIME_LIMIT_S, plugin: Plugin = "sqpmethod",
     ) -> None:
-        if plugin not in ("sqpmethod", "ipopt"):
-            raise ValueError(f"plugin must be 'sqpmethod' or 'ipopt', got {plugin!r}")
+        check_plugin(plugin)  # before any build
         if mode not in ("rule", "free"):
             raise ValueError(f"mode must be 'rule' or 'free', got {mode!r}")
         if damping not in ("at_least", "equal"):
