@@ -12,7 +12,7 @@ from numpy.testing import assert_allclose
 from seaopt.loop.controller import Design
 from seaopt.loop.metrics import MetricGrid, scenario_metrics, stability
 from seaopt.loop.model import TABLE1, Load
-from seaopt.loop.refine import crossings, peak
+from seaopt.loop.refine import at, crossings, peak
 from seaopt.references import PREVIOUS_DESIGN, REPORT_DESIGN
 
 # --- an independent evaluator: Table 1 polynomials typed in from formulation.md section 1 ---
@@ -130,6 +130,51 @@ def test_crossings_and_peak_on_known_functions():
     assert_allclose(where, wn * math.sqrt(1 - 2 * z * z), rtol=1e-5)
     # a low-pass is largest at DC: the DC limit wins
     assert peak(lambda w: 1.0 / (1.0 + 1j * w), omega, 1.0) == (1.0, 0.0)
+
+
+def test_a_root_reads_each_end_of_its_bracket_once():
+    """Brent's method starts at both ends; their values are in hand from the sign test."""
+    omega = MetricGrid().omega()
+    seen: list[float] = []
+
+    def g(w):
+        seen.extend(np.atleast_1d(w).tolist())
+        return 1.0 / (1.0 + w * w) - 0.5
+
+    values = g(omega)
+    seen.clear()
+    found = crossings(g, omega, values)
+    assert_allclose(found, [1.0], rtol=1e-12)
+    assert len(seen) == len(set(seen))  # no frequency evaluated twice
+
+
+@pytest.mark.parametrize("shape", [(), (1,)])
+def test_refined_functions_may_answer_a_float_with_a_number_or_one_element_array(shape):
+    """``at`` reads either; the crossings and peaks are the same."""
+    omega = MetricGrid().omega()
+
+    def h(w):
+        return np.reshape(10.0 / (1j * w + 1.0) ** 2, shape) if np.ndim(w) == 0 else 10.0 / (1j * w + 1.0) ** 2
+
+    assert at(h, 2.0) == 10.0 / (2j + 1.0) ** 2
+    assert_allclose(crossings(lambda w: abs(h(w)) - 1.0, omega), [3.0], rtol=1e-12)
+    value, where = peak(h, omega, 10.0)
+    assert (value, where) == (10.0, 0.0)
+
+
+@pytest.mark.parametrize("load", [Load(I_l=0.04), Load(I_l=0.5, d_l=3.0)], ids=["free", "viscous"])
+def test_power_of_a_response_on_the_grid_and_at_a_float(load):
+    """``|h|^2 - level``: numpy's ``abs(.) ** 2`` to the bit on the grid; at a float (Python's complex
+    arithmetic and ``hypot``, where numpy's vector loops round differently) to 1e-13."""
+    from seaopt.loop.metrics import _power
+    from seaopt.loop.responses import response_function
+
+    h = response_function(lumped_spec(), "L", PREVIOUS_DESIGN, load)
+    omega = MetricGrid().omega()[::97]
+    np.testing.assert_array_equal(_power(h, 1.0)(omega), np.abs(h(omega)) ** 2 - 1.0)
+    one = [_power(h, 0.0)(w) for w in omega.tolist()]
+    assert all(type(v) is float for v in one)
+    assert_allclose(one, np.abs(h(omega)) ** 2, rtol=1e-13, atol=0.0)
 
 
 @pytest.mark.parametrize("depth", [1e-6, 1e-4, 2e-3])

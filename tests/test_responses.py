@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -88,6 +89,22 @@ def test_one_frequency_at_a_time_matches_the_grid(spec, name, load, delay):
     with np.errstate(invalid="ignore", divide="ignore"):  # a free load is 0/0 -> nan at DC
         at_dc = h(np.array([0.0, 1.0]))[:1]  # the raw formulas (frequency_response puts the limit there)
         assert_allclose(h(np.array([0.0])), at_dc)  # the array path, not a ZeroDivisionError
+
+
+@pytest.mark.parametrize("delay", [0.0, 2.5e-4])
+@pytest.mark.parametrize("load", LOADS, ids=LOAD_IDS)
+@pytest.mark.parametrize("name", MAPS)
+def test_a_float_frequency_gives_the_one_element_value_as_a_complex(spec, name, load, delay):
+    """What root finding asks for (seaopt.loop.refine): the same number, without the array."""
+    spec = dataclasses.replace(spec, delay=delay)
+    h = response_function(spec, name, REPORT, load)
+    for w in [*OMEGA[::31].tolist(), 1e12]:
+        value = h(w)
+        assert type(value) is complex
+        assert value == h(np.array([w]))[0]  # to the bit: the same complex arithmetic
+    with np.errstate(invalid="ignore", divide="ignore"):  # DC and infinity: the array path's values
+        for w in (0.0, math.inf):
+            np.testing.assert_array_equal(np.array([h(w)]), h(np.array([w])))
 
 
 @pytest.mark.parametrize("delay", [0.0, 2.5e-4])

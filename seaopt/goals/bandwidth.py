@@ -59,8 +59,9 @@ def dip_bottom(spec: LoopSpec, design: Design, load: Load, below: float) -> floa
     half = 0.5 * abs(dc_value(spec, "H_ry", design, load)) ** 2
     h_ry = response_function(spec, "H_ry", design, load)
 
-    def excess(w: np.ndarray) -> np.ndarray:
-        return np.abs(h_ry(w)) ** 2 - half
+    def excess(w: Any) -> Any:
+        m = abs(h_ry(w))  # an array on the grid, a float while refining (seaopt.loop.refine)
+        return m * m - half
 
     found = crossings(excess, MetricGrid(omega_min=min(1e-3, 1e-3 * below), omega_max=below).omega())
     if len(found) < 2:

@@ -14,8 +14,7 @@ vanishes like ``s`` at the origin for a free load, so nothing cancels there.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 __all__ = ["MAPS", "Factors", "MAP_FUNCTIONS", "map_formula", "return_difference", "h_ry", "h_dy", "h_ny",
            "h_ru", "h_qly", "loop_gain", "sensitivity", "complementary", "h_nu"]
@@ -24,13 +23,13 @@ __all__ = ["MAPS", "Factors", "MAP_FUNCTIONS", "map_formula", "return_difference
 MAPS = ("H_ry", "H_dy", "H_ny", "H_ru", "H_qly", "L", "S", "T", "H_nu")
 
 
-@dataclass(frozen=True)
-class Factors:
+class Factors(NamedTuple):
     """The building blocks of every map, as values of one arithmetic type.
 
     ``P`` is the loaded plant (``P_n``-like for the nominal loop), ``Pact`` the
     load-locked actuator, ``Pql`` the load-motion-to-torque map, ``Sq = 1 - Q``
-    and ``gain = lambda + K_p``.
+    and ``gain = lambda + K_p``. A named tuple rather than a dataclass: root finding makes one
+    per evaluation at a single frequency, and a tuple is made in half the time.
     """
 
     P: Any

@@ -19,15 +19,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from .characteristic import characteristic_polynomial
 from .controller import Design
 from .model import Load
-from .refine import crossings, peak
+from .refine import Response, at, crossings, peak
 from .responses import LoopSpec, dc_value, dc_values, grid_responses, response_function
 from .sampled import db, expected_origin_poles
 
@@ -72,8 +73,6 @@ class MetricGrid:
             math.log10(self.omega_min), math.log10(self.omega_max), int(decades * self.per_decade) + 1
         )
 
-
-Response = Callable[[np.ndarray], np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -137,6 +136,14 @@ class Crossover:
     dm_s: float
 
 
+def _power(h: Response, level: float) -> Response:
+    """``|h|^2 - level`` of an array or of one frequency (``m * m``, the bits of numpy's ``** 2``)."""
+    def g(w: Any) -> Any:
+        m = abs(h(w))
+        return m * m - level
+    return g
+
+
 def margins(
     L: Response, omega: np.ndarray, values: np.ndarray | None = None
 ) -> tuple[tuple[Crossover, ...], tuple[tuple[float, float], ...]]:
@@ -145,15 +152,15 @@ def margins(
     ``values``: ``L(omega)`` when the caller has it already.
     """
     on_grid = L(omega) if values is None else values
-    gains = crossings(lambda w: np.abs(L(w)) ** 2 - 1.0, omega, np.abs(on_grid) ** 2 - 1.0)
+    gains = crossings(_power(L, 1.0), omega, np.abs(on_grid) ** 2 - 1.0)
     cross = []
     for w in gains:
-        theta = float(np.angle(L(np.array([w]))[0]))
+        theta = float(np.angle(at(L, w)))
         lag = (theta + math.pi) % (2.0 * math.pi)
         cross.append(Crossover(w, math.degrees(math.pi - abs(theta)), lag / w))
     phases = []
     for w in crossings(lambda w: L(w).imag, omega, on_grid.imag):
-        value = L(np.array([w]))[0]
+        value = at(L, w)
         if value.real < 0.0:
             phases.append((w, -20.0 * math.log10(abs(value))))
     return tuple(cross), tuple(phases)
@@ -167,7 +174,7 @@ def bandwidth(H_ry: Response, dc: float, omega: np.ndarray, values: np.ndarray |
     if not math.isfinite(dc) or dc == 0.0:
         return math.nan
     level = 0.5 * dc * dc
-    found = crossings(lambda w: np.abs(H_ry(w)) ** 2 - level, omega,
+    found = crossings(_power(H_ry, level), omega,
                       None if values is None else np.abs(values) ** 2 - level)
     return found[0] if found else math.nan
 
@@ -177,7 +184,7 @@ def transparency_crossover(H_qly: Response, omega: np.ndarray, values: np.ndarra
 
     ``values``: ``H_qly(omega)`` when the caller has it already.
     """
-    found = crossings(lambda w: np.abs(H_qly(w)) ** 2 - 1.0, omega,
+    found = crossings(_power(H_qly, 1.0), omega,
                       None if values is None else np.abs(values) ** 2 - 1.0)
     return found[0] if found else math.nan
 

@@ -5,21 +5,36 @@ found between them where a dip hides a pair, see :func:`crossings`) and root-fou
 Brent's method in ``log omega``; a peak is the grid maximum refined by a bounded search between
 its neighbours, with the DC limit and the value at infinity in the comparison (:func:`peak`).
 The exact metrics of :mod:`seaopt.loop.metrics` are built from these two.
+
+The functions refined here are called with the whole grid (an array) and, while refining, with
+one frequency as a Python ``float``; there they may return a number or a one-element array
+(:func:`at`). Root finding and peak searches call them hundreds of times per design, and a
+response that answers a float with a Python ``complex``
+(:func:`seaopt.loop.responses.response_function`) spares each call the cost of one-element arrays.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
-__all__ = ["OMEGA_INF", "crossings", "peak"]
+__all__ = ["OMEGA_INF", "Response", "at", "crossings", "peak"]
 
-Response = Callable[[np.ndarray], np.ndarray]
+#: ``omega -> value``: the grid (an array) gives an array, one frequency (a float) a number or a
+#: one-element array
+Response = Callable[[Any], Any]
 
 
-def crossings(g: Callable[[np.ndarray], np.ndarray], omega: np.ndarray,
+def at(g: Response, omega: float) -> Any:
+    """``g`` at the one frequency ``omega`` [rad/s], as a number (the element of a one-element array)."""
+    value = g(omega)
+    return value.reshape(-1)[0] if isinstance(value, np.ndarray) else value
+
+
+def crossings(g: Response, omega: np.ndarray,
               values: np.ndarray | None = None) -> list[float]:
     """Every sign change of the real function ``g`` on ``omega``, root-found in ``log omega``.
 
@@ -38,7 +53,7 @@ def crossings(g: Callable[[np.ndarray], np.ndarray], omega: np.ndarray,
     logw = np.log(omega)
 
     def h(x: float) -> float:
-        return float(g(np.array([math.exp(x)]))[0])
+        return float(at(g, math.exp(x)))
 
     out = [float(w) for w in omega[values == 0.0]]
     brackets = [(logw[i], logw[i + 1]) for i in np.flatnonzero(values[:-1] * values[1:] < 0.0)]
@@ -71,7 +86,10 @@ def _root(h: Callable[[float], float], lo: float, hi: float) -> float:
     a, b = h(lo), h(hi)
     if a == 0.0 or b == 0.0 or (a > 0.0) == (b > 0.0):
         return math.exp(lo if abs(a) <= abs(b) else hi)
-    return math.exp(brentq(h, lo, hi, xtol=1e-13, rtol=1e-13))
+
+    def known(x: float) -> float:  # brentq starts at both ends, whose values are in hand
+        return a if x == lo else b if x == hi else h(x)
+    return math.exp(brentq(known, lo, hi, xtol=1e-13, rtol=1e-13))
 
 
 def peak(h: Response, omega: np.ndarray, dc: float, at_infinity: bool = False,
@@ -93,7 +111,7 @@ def peak(h: Response, omega: np.ndarray, dc: float, at_infinity: bool = False,
     best, where = float(mag[i]), float(omega[i])
     if 0 < i < len(omega) - 1:
         res = minimize_scalar(
-            lambda x: -float(np.abs(h(np.array([math.exp(x)])))[0]),
+            lambda x: -float(abs(at(h, math.exp(x)))),
             bounds=(math.log(omega[i - 1]), math.log(omega[i + 1])),
             method="bounded",
             options={"xatol": 1e-12},
@@ -102,7 +120,7 @@ def peak(h: Response, omega: np.ndarray, dc: float, at_infinity: bool = False,
             best, where = float(-res.fun), math.exp(res.x)
     if abs(dc) >= best:
         best, where = abs(dc), 0.0
-    at_inf = float(np.abs(h(np.array([OMEGA_INF])))[0]) if at_infinity else -math.inf
+    at_inf = float(abs(at(h, OMEGA_INF))) if at_infinity else -math.inf
     if at_inf > best:
         return at_inf, math.inf
     return best, where

@@ -31,6 +31,7 @@ from .maps import Factors, map_formula
 from .measured import Correction, MeasuredPlant
 from .model import Actuator, Load, check_nonnegative, loaded_plant
 from .poly import Leading, polymul, polyval
+from .refine import Response
 
 __all__ = [
     "LoopSpec",
@@ -218,29 +219,41 @@ def frequency_response(
 
 def response_function(
     spec: LoopSpec, name: str, design: Design, load: Load | None = None
-) -> Callable[[np.ndarray], np.ndarray]:
+) -> Response:
     """``omega -> H(j omega)`` of one map for one design and load (see :func:`frequency_response`).
 
     The polynomials are assembled once. Root finding and peak refinement call it at one
     frequency at a time, hundreds of times per design; a one-element ``omega`` runs the same
-    formulas on Python complex numbers, which costs a fraction of one-element arrays.
+    formulas on Python complex numbers, which costs a fraction of one-element arrays, and a
+    Python ``float`` ``omega`` gets the value itself, a ``complex`` (:mod:`seaopt.loop.refine`).
     """
     fn = map_formula(name)
     polys = factor_polynomials(spec, design.Kp, design.Kd, design.wc, load_pair(load))
     correction = None if load is None else spec.correction
     inertia = 0.0 if load is None else load.I_l
 
-    def response(omega: np.ndarray) -> np.ndarray:
+    def one(w: float) -> complex | None:
+        """The value at one finite ``w > 0`` in complex arithmetic; ``None`` elsewhere or on a pole."""
+        if not (math.isfinite(w) and w != 0.0):
+            return None
+        s1 = 1j * w
+        delay1 = cmath.exp(-spec.delay * s1) if spec.delay > 0.0 else None
+        r1 = None if correction is None else complex(correction.at(np.array([w]), inertia)[0])
+        try:
+            return complex(fn(evaluate_factors(polys, lambda num, den: polyval(num, s1) / polyval(den, s1),
+                                               delay1, r1)))
+        except ZeroDivisionError:  # a pole exactly there: numpy's inf/nan, as on any grid
+            return None
+
+    def response(omega: Any) -> Any:
+        if type(omega) is float:
+            value = one(omega)
+            return value if value is not None else complex(response(np.array([omega]))[0])
         w = np.asarray(omega, dtype=float)
-        if w.size == 1 and math.isfinite(float(w.flat[0])) and float(w.flat[0]) != 0.0:
-            s1 = 1j * float(w.flat[0])
-            delay1 = cmath.exp(-spec.delay * s1) if spec.delay > 0.0 else None
-            r1 = None if correction is None else complex(correction.at(w.reshape(1), inertia)[0])
-            try:
-                f1 = evaluate_factors(polys, lambda num, den: polyval(num, s1) / polyval(den, s1), delay1, r1)
-                return np.full(w.shape, complex(fn(f1)))
-            except ZeroDivisionError:  # a pole exactly there: numpy's inf/nan, as on any grid
-                pass
+        if w.size == 1:
+            value = one(float(w.reshape(-1)[0]))
+            if value is not None:
+                return np.full(w.shape, value)
         return np.asarray(fn(array_factors(spec, polys, w, load)), dtype=complex)
 
     return response

@@ -180,7 +180,8 @@ def _scenario(plant: SEAParams, K: ct.StateSpace, load: Load | None, delay: floa
     P = _plant_ss(plant, load)
     abscissa = float(np.max(np.linalg.eigvals(_closed_loop_a(P, K)).real))
 
-    def loop(w: np.ndarray) -> np.ndarray:
+    def loop(omega: np.ndarray | float) -> np.ndarray:
+        w = np.atleast_1d(np.asarray(omega, dtype=float))  # margins refine at one float at a time
         return -controller_channels(K, w)[1] * state_space_response(P, 1j * w)[:, 0, 0]
 
     cross, _ = margins(loop, MetricGrid(omega_min=1e-2, omega_max=1e6, per_decade=100).omega())
