@@ -21,8 +21,8 @@ import scipy
 
 from seaopt import Load, load_problem
 
-__all__ = ["machine", "host", "speed_probe", "QUIET_PROBE_MS", "git_state", "jsonable", "md_table",
-           "STEP_CASES", "step_case", "warm_tunes"]
+__all__ = ["machine", "finished", "host", "speed_probe", "QUIET_PROBE_MS", "git_state", "jsonable",
+           "md_table", "STEP_CASES", "step_case", "warm_tunes"]
 
 HERE = Path(__file__).resolve().parent
 
@@ -48,10 +48,18 @@ def speed_probe(repeats: int = 7) -> float:
 
 
 def host(m: dict[str, Any]) -> str:
-    """``m`` (:func:`machine`) in words: CPU, cores, load average and the speed probe against the fastest."""
-    probe = m["speed_probe_ms"]
+    """``m`` (:func:`machine`, :func:`finished`) in words: CPU, cores, load and the speed probes."""
+    probe, end = m["speed_probe_ms"], m.get("speed_probe_end_ms")
+    at_end = "" if end is None else f", {end:.0f} ms at the end"
     return (f"{m['cpu']}, {m['cores']} cores, load average {m['load_average'][0]:.2f} at start, speed probe "
-            f"{probe:.0f} ms ({probe / QUIET_PROBE_MS:.2f}x the fastest seen here, {QUIET_PROBE_MS:.0f} ms)")
+            f"{probe:.0f} ms at the start{at_end} (the fastest seen here: {QUIET_PROBE_MS:.0f} ms; "
+            f"{max(probe, end or probe) / QUIET_PROBE_MS:.2f}x it at the slowest)")
+
+
+def finished(m: dict[str, Any]) -> dict[str, Any]:
+    """``m`` (:func:`machine`, taken before the run) with the speed probe after it: a host that slowed
+    during the run shows in the two probes."""
+    return {**m, "speed_probe_end_ms": speed_probe()}
 
 
 def machine() -> dict[str, Any]:

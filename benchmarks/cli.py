@@ -190,16 +190,17 @@ def main(argv: list[str] | None = None) -> int:
     if args.child:
         print(json.dumps(phases(args.child)))
         return 0
-    from _common import jsonable, machine
+    from _common import finished, jsonable, machine
 
     from seaopt.problem import load_problem
 
     load_problem(args.problem)  # a bad file fails here, in one line, not in a child's traceback
     repeats = 1 if args.quick else args.repeats
+    started = machine()
     runs = measure(args.problem, repeats)
     import control
 
-    meta: dict[str, Any] = {"machine": machine(), "control": control.__version__, "repeats": repeats,
+    meta: dict[str, Any] = {"machine": finished(started), "control": control.__version__, "repeats": repeats,
                             "problem": Path(args.problem).name, "summary": summary(runs)}
     text = markdown(runs, meta)
     print(text)

@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from _common import HERE, STEP_CASES, host, jsonable, machine, md_table, step_case, warm_tunes
+from _common import HERE, STEP_CASES, finished, host, jsonable, machine, md_table, step_case, warm_tunes
 
 from seaopt import Tuner, load_problem
 
@@ -133,6 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     files = args.files or goal_problems()
     if args.quick:
         files, args.repeats = [ROOT / "problems" / "paper.toml", ROOT / "problems" / "paper_disk.toml"], 1
+    started = machine()
     rows = []
     for path in files:
         print(f"{path.name} ...", file=sys.stderr, flush=True)
@@ -142,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{goal} at one load ...", file=sys.stderr, flush=True)
         row = bench_problem(step_case(goal, load, levels), f"`{goal}`", args.repeats)
         steps.append({**row, "load": f"I_l = {load[0]:g}" + (f", d_l = {load[1]:g}" if load[1] else "")})
-    meta = {"machine": machine(), "repeats": args.repeats}
+    meta = {"machine": finished(started), "repeats": args.repeats}
     args.out.mkdir(parents=True, exist_ok=True)
     data = jsonable({"machine": meta["machine"], "repeats": args.repeats, "problems": rows,
                      "step_goals": steps})

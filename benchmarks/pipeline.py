@@ -40,7 +40,7 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-from _common import host, jsonable, machine, md_table  # benchmarks/_common.py, beside this script
+from _common import finished, host, jsonable, machine, md_table  # benchmarks/_common.py, beside this script
 from scipy import optimize
 
 from seaopt import evaluate
@@ -351,6 +351,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {stem} ...", file=sys.stderr)
         rows.append(bench(PROBLEMS / f"{stem}.toml", args.repeats))
     meta["total_s"] = time.perf_counter() - t0
+    meta["machine"] = finished(meta["machine"])
     text = markdown(rows, meta)
     print(text)
     args.out.mkdir(parents=True, exist_ok=True)

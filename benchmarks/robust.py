@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from _common import HERE, host, jsonable, machine, md_table
+from _common import HERE, finished, host, jsonable, machine, md_table
 
 from seaopt import Tuner, load_problem
 from seaopt.references import CENTAURO_I_G, PREVIOUS_DESIGN
@@ -127,6 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=HERE / "results", help="output directory")
     args = parser.parse_args(argv)
     samples, per_design = (20, 10) if args.quick else (1000, 200)
+    started = machine()
     print("paper_threebody against paper_robust ...", file=sys.stderr, flush=True)
     tb = three_body()
     print(f"paper_uncertain: worst-case loop and {samples} Monte-Carlo samples ...", file=sys.stderr,
@@ -134,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     unc = uncertain(samples)
     print("every design on the three-body plant and over the box ...", file=sys.stderr, flush=True)
     comp = comparison(per_design)
-    data = jsonable({"machine": machine(), "three_body": tb, "uncertain": unc, "comparison": comp,
+    data = jsonable({"machine": finished(started), "three_body": tb, "uncertain": unc, "comparison": comp,
                      "comparison_samples": per_design})
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "robust.json").write_text(json.dumps(data, indent=1) + "\n")

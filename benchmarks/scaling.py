@@ -44,7 +44,7 @@ from typing import Any
 
 import casadi
 import numpy as np
-from _common import host, jsonable, machine, md_table  # benchmarks/_common.py, beside this script
+from _common import finished, host, jsonable, machine, md_table  # benchmarks/_common.py, beside this script
 
 from seaopt import evaluate
 from seaopt.loop.damping import DampingFit
@@ -312,6 +312,7 @@ def main(argv: list[str] | None = None) -> int:
     sweeps = run_sweeps({"points": args.points, "loads": args.loads}, args.repeats, shared=args.quick)
     meta["memory_method"] = sweeps[0]["rows"][0]["memory_method"]
     meta["total_s"] = time.perf_counter() - t_start
+    meta["machine"] = finished(meta["machine"])
     text = markdown(sweeps, meta)
     print(text)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -44,7 +44,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _common import host, jsonable, machine, md_table  # benchmarks/_common.py, beside this script
+from _common import finished, host, jsonable, machine, md_table  # benchmarks/_common.py, beside this script
 from scipy import optimize, sparse
 
 from seaopt import evaluate
@@ -461,6 +461,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {path.stem}: done at {time.perf_counter() - t_start:.0f} s", file=sys.stderr)
     summary = aggregate(problems)
     meta["total_s"] = time.perf_counter() - t_start
+    meta["machine"] = finished(meta["machine"])
     text = markdown(summary, problems, meta)
     print(text)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -55,7 +55,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _common import host, jsonable, machine, md_table  # benchmarks/_common.py, beside this script
+from _common import finished, host, jsonable, machine, md_table  # benchmarks/_common.py, beside this script
 
 from seaopt import evaluate
 from seaopt.evaluate import cross_check_plants
@@ -363,6 +363,7 @@ def main(argv: list[str] | None = None) -> int:
     refs = references(base)
     s = summary(runs)
     meta["total_s"] = time.perf_counter() - t_start
+    meta["machine"] = finished(meta["machine"])
     text = markdown(s, runs, refs, meta)
     print(text)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -25,7 +25,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from _common import HERE, STEP_CASES, host, jsonable, machine, md_table, step_case, warm_tunes
+from _common import HERE, STEP_CASES, finished, host, jsonable, machine, md_table, step_case, warm_tunes
 
 from seaopt import Tuner, load_problem
 from seaopt.cli.threads import THREAD_VARIABLES
@@ -109,8 +109,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.child:
         print(json.dumps(measure(args.quick, args.repeats)))
         return 0
+    started = machine()
     rows = bench(args.quick, args.repeats, args.blocks)
-    meta = {"machine": machine(), "repeats": args.repeats, "blocks": args.blocks}
+    meta = {"machine": finished(started), "repeats": args.repeats, "blocks": args.blocks}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "threads.json").write_text(json.dumps(jsonable({**meta, "problems": rows}), indent=1) + "\n")
     text = markdown(rows, meta)

@@ -58,7 +58,8 @@ def test_quick_run(name, load, tmp_path, capsys):
     data = json.loads((tmp_path / f"{name}.json").read_text())
     assert data["machine"]["cores"] >= 1
     if name != "campaign":  # every timed table says how fast the host was while it ran
-        assert data["machine"]["speed_probe_ms"] > 0.0 and "speed probe" in md
+        probes = data["machine"]["speed_probe_ms"], data["machine"]["speed_probe_end_ms"]  # before and after
+        assert min(probes) > 0.0 and all(f"{p:.0f} ms" in md for p in probes) and "speed probe" in md
     if name == "solvers":
         solvers = {row["solver"]: row for row in data["summary"]}
         assert solvers["ipopt-exact"]["success_rate"] == 1.0

@@ -154,7 +154,8 @@ def test_refined_functions_may_answer_a_float_with_a_number_or_one_element_array
     omega = MetricGrid().omega()
 
     def h(w):
-        return np.reshape(10.0 / (1j * w + 1.0) ** 2, shape) if np.ndim(w) == 0 else 10.0 / (1j * w + 1.0) ** 2
+        value = 10.0 / (1j * w + 1.0) ** 2
+        return np.reshape(value, shape) if np.ndim(w) == 0 else value
 
     assert at(h, 2.0) == 10.0 / (2j + 1.0) ** 2
     assert_allclose(crossings(lambda w: abs(h(w)) - 1.0, omega), [3.0], rtol=1e-12)
