@@ -100,11 +100,26 @@ def test_controller_system_orders_its_inputs_as_the_taps():
 @pytest.mark.parametrize("wc", [1e5, 1e6])
 def test_a_large_dob_feedthrough_still_closes(wc):
     # Q P_n^-1 is biproper: its feedthrough grows like w_c^2 (1e8 at 1e6 rad/s), which python-control's
-    # LFT calls ill-posed unless the taps are scaled (seaopt.loop.diagram._scaled_taps)
+    # LFT calls ill-posed unless the taps are scaled (seaopt.loop.diagram._tap_scales)
     spec, d, load = LoopSpec(DAMPED, DAMPED, BUTTERWORTH2), Design(Kp=3.0, Kd=0.019, wc=wc), Load(I_l=0.04)
     for name in ("H_ry", "H_dy", "L"):
         got = systems.map_response(spec, name, d, OMEGA, load)
         assert_allclose(got, frequency_response(spec, name, d, OMEGA, load), rtol=1e-7)
+
+
+def test_designs_that_scale_the_taps_alike_share_one_scaled_diagram():
+    """The diagram with its taps scaled is made once per scaling; each design's loop is still its own."""
+    spec, load = LoopSpec(LUMPED, LUMPED, BUTTERWORTH2), Load(I_l=0.04)
+    diagram = Diagrams().open("closed_loop", spec, load)
+    near = [Design(Kp=3.0, Kd=0.019, wc=wc) for wc in (100.0, 101.0)]  # the same powers of two
+    far = Design(Kp=3.0, Kd=0.019, wc=1e5)
+    loops = [diagram.closed(spec, d) for d in near]
+    assert len(diagram.scaled) == 1
+    diagram.closed(spec, far)
+    assert len(diagram.scaled) == 2
+    for d, sys in zip(near, loops, strict=True):
+        h = systems.channel_response(sys, "y", "r", OMEGA)
+        assert_allclose(h, frequency_response(spec, "H_ry", d, OMEGA, load), rtol=RTOL)
 
 
 def test_one_design_closes_each_diagram_once():

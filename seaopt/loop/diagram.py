@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from collections.abc import Hashable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import control as ct
 import numpy as np
@@ -47,6 +47,8 @@ TRANSPARENCY_INPUTS = ("q_l_dot", "q_l_ddot")
 PADE_ORDER = 8
 #: open diagrams a :class:`Diagrams` keeps (least recently used dropped first)
 DIAGRAMS_KEPT = 64
+#: tap scalings an :class:`OpenDiagram` keeps (all dropped when a new one would exceed it)
+SCALINGS_KEPT = 8
 
 #: where the controller's outputs enter the open diagram, and where its inputs are tapped
 _FEEDS = ("u_sum.u_c", "u_sum.dhat")
@@ -181,6 +183,9 @@ class OpenDiagram:
     inputs: tuple[str, ...]
     outputs: tuple[str, ...]
     sign: float = 1.0
+    #: ``system`` with its taps scaled (:func:`_tap_scales`), by the scales: the designs of one
+    #: problem share a few, and each new one would otherwise copy the diagram into a new system
+    scaled: dict[tuple[float, ...], ct.StateSpace] = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def wire(cls, blocks: list[ct.StateSpace], inputs: Sequence[str], inplist: Sequence[str],
@@ -202,37 +207,49 @@ class OpenDiagram:
         ``controller``: :func:`controller_system` of ``spec`` and ``design``, if already built.
         """
         k = controller_system(spec, design) if controller is None else controller
-        g, k = _scaled_taps(self.system, k)
-        closed = g.lft(k, len(_FEEDS), len(_TAPS))
+        t = _tap_scales(self.system, k)
+        if t not in self.scaled:
+            if len(self.scaled) >= SCALINGS_KEPT:
+                self.scaled.clear()
+            self.scaled[t] = _scaled_plant(self.system, t)
+        closed = self.scaled[t].lft(_scaled_controller(k, t), len(_FEEDS), len(_TAPS))
         A, B, C, D = balance(closed.A, closed.B, closed.C, closed.D)
         return ct.ss(A, B, self.sign * C, self.sign * D, inputs=list(self.inputs), outputs=list(self.outputs))
 
 
-def _scaled_taps(g: ct.StateSpace, k: ct.StateSpace) -> tuple[ct.StateSpace, ct.StateSpace]:
-    """``g`` and ``k`` with each tap signal scaled by a power of two: the same loop, a balanced LFT.
+def _tap_scales(g: ct.StateSpace, k: ct.StateSpace) -> tuple[float, ...]:
+    """Powers of two ``t_j`` that balance the LFT: tap ``j`` times ``t_j`` in ``g``, over ``t_j`` in ``k``.
 
     The DOB's feedthrough from ``y_m`` grows like ``w_c^2`` (``Q P_n^-1`` is biproper): at
     ``w_c = 1e6`` rad/s it is ~1e8, and python-control's well-posedness test (the rank of
     ``[[I, -D22], [-Dk, I]]``, relative to its largest singular value) then calls a well-posed
-    loop singular. Scaling tap ``j`` by ``t_j`` in ``g`` and by ``1 / t_j`` in ``k`` leaves every
-    loop product ``D22[j, :] Dk[:, j]`` and the closed loop unchanged; ``t_j`` balances the two
-    sides (exact in binary floating point).
+    loop singular. The scaling leaves every loop product ``D22[j, :] Dk[:, j]`` and the closed
+    loop unchanged; ``t_j`` balances the two sides (exact in binary floating point).
     """
     n_taps = len(_TAPS)
     d22 = np.asarray(g.D, dtype=float)[-n_taps:, -len(_FEEDS):]
     dk = np.asarray(k.D, dtype=float)
-    t = np.ones(n_taps)
+    t = [1.0] * n_taps
     for j in range(n_taps):
         a, b = float(np.max(np.abs(dk[:, j]))), float(np.max(np.abs(d22[j, :])))
         if a > 0.0:
             t[j] = 2.0 ** round(0.5 * math.log2(a / b) if b > 0.0 else max(math.log2(a), 0.0))
+    return tuple(t)
+
+
+def _scaled_plant(g: ct.StateSpace, t: tuple[float, ...]) -> ct.StateSpace:
+    """``g`` with its tap outputs (the last ``len(t)``) multiplied by ``t``."""
     C, D = np.array(g.C, dtype=float), np.array(g.D, dtype=float)
-    C[-n_taps:] *= t[:, None]
-    D[-n_taps:] *= t[:, None]
-    g2 = ct.ss(g.A, g.B, C, D, inputs=g.input_labels, outputs=g.output_labels)
-    k2 = ct.ss(k.A, np.asarray(k.B) / t[None, :], k.C, np.asarray(k.D) / t[None, :],
-               inputs=k.input_labels, outputs=k.output_labels)
-    return g2, k2
+    C[-len(t):] *= np.array(t)[:, None]
+    D[-len(t):] *= np.array(t)[:, None]
+    return ct.ss(g.A, g.B, C, D, inputs=g.input_labels, outputs=g.output_labels)
+
+
+def _scaled_controller(k: ct.StateSpace, t: tuple[float, ...]) -> ct.StateSpace:
+    """``k`` with its inputs (the taps) divided by ``t``."""
+    scale = np.array(t)[None, :]
+    return ct.ss(k.A, np.asarray(k.B) / scale, k.C, np.asarray(k.D) / scale,
+                 inputs=k.input_labels, outputs=k.output_labels)
 
 
 def open_closed_loop(spec: LoopSpec, load: Load | None) -> OpenDiagram:
