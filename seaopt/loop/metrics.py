@@ -74,7 +74,6 @@ class MetricGrid:
         )
 
 
-
 @dataclass(frozen=True)
 class Stability:
     """Closed-loop poles of one scenario and the verdict.
