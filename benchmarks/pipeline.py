@@ -226,11 +226,11 @@ def bench(path: Path, repeats: int) -> dict[str, Any]:
     base_ev = evaluate(problem, Kp=kp, Kd=max(float(tuner.kd_of(problem)(kp)), 0.0), wc=wc, check=False)
     per_call = {k: 1e3 * statistics.median(ph.seconds[k] for ph in per_tune) for k in PHASES}
     raw = nlp.solve(x0, backed, stated=problem)  # the solve whose callbacks are reported
-    function = nlp.solvers.function("ipopt" if raw.solver == "ipopt" else "sqpmethod")
-    stats = function.stats()
+    plugin = "ipopt" if raw.solver == "ipopt" else "sqpmethod"
+    function, stats = nlp.solvers.function(plugin), nlp.solvers.stats(plugin)
     n_x, n_g = function.nnz_in("x0"), function.nnz_in("lbg")
     ipopt.solve(x0, backed, stated=problem)
-    ipopt_stats = ipopt.solvers.function("ipopt").stats()
+    ipopt_stats = ipopt.solvers.stats("ipopt")
     return {
         "problem": path.stem, "build_s": build_s, "status": result.status, "warm_status": warm.status,
         "design": result.design.as_dict(), "objective": result.objective,

@@ -123,7 +123,7 @@ def _casadi_outcome(nlp: TuningNLP, ctx: Context) -> Outcome:
     t0 = time.perf_counter()
     raw = nlp.solve(ctx.x0, ctx.backed)
     wall = time.perf_counter() - t0
-    st = nlp.solvers.function(nlp.plugin).stats()
+    st = nlp.solvers.stats(nlp.plugin)
     nfev = int(st.get("n_call_nlp_f", 0) + st.get("n_call_nlp_fg", 0))
     njev = int(st.get("n_call_nlp_jac_g", 0) + st.get("n_call_nlp_jac_fg", 0))
     if nlp.plugin == "ipopt":

@@ -11,7 +11,7 @@ import pytest
 
 from seaopt.campaign import catalogue, draw_case, run_case
 from seaopt.problem import load_problem
-from seaopt.tuning.backends import SQP_OPTIONS, Solvers, ipopt_options
+from seaopt.tuning.backends import SQP_OPTIONS, Evaluation, Solvers, ipopt_options
 from seaopt.tuning.guess import grid_guess
 from seaopt.tuning.nlp import TuningNLP
 from seaopt.tuning.solve import Tuner, backed_off
@@ -123,3 +123,34 @@ def test_a_solve_whose_sqp_leaves_no_status_ends_as_ipopts():
     outcome = run_case(case)
     assert outcome.broken == (), outcome.message
     assert outcome.status == "infeasible"  # as with IPOPT alone: locally infeasible from every start
+
+
+def test_a_buffered_call_reads_numbers_arrays_and_defaults():
+    """The buffer evaluates what the function's own call does, to the bit, and fills inputs alike."""
+    x, y = ca.SX.sym("x", 3), ca.SX.sym("y", 3)
+    f = ca.Function("f", [x, y], [x * y + ca.sin(x), ca.sum1(x)], ["x", "y"], ["xy", "total"],
+                    {"default_in": [0.0, 2.0]})
+    ev = Evaluation(f)
+    a = np.array([0.3, -1.2, 4.5])
+    got = ev(x=a, y=0.5)
+    want = f(x=a, y=0.5)
+    np.testing.assert_array_equal(got["xy"], np.asarray(want["xy"]).ravel())
+    np.testing.assert_array_equal(got["total"], np.asarray(want["total"]).ravel())
+    np.testing.assert_array_equal(ev(x=a)["xy"], np.asarray(f(x=a)["xy"]).ravel())  # y's default, 2
+    first = ev(x=a)["xy"]
+    ev(x=2.0 * a)
+    np.testing.assert_array_equal(first, np.asarray(f(x=a)["xy"]).ravel())  # outputs are copies
+    with pytest.raises(ValueError, match="`x` has 2 entries, expected 3"):
+        ev(x=[1.0, 2.0])
+    with pytest.raises(ValueError, match="not an input"):
+        ev(z=1.0)
+
+
+def test_the_solvers_report_the_statistics_of_their_last_solve():
+    x = ca.SX.sym("x", 2)
+    solvers = Solvers({"x": x, "f": ca.sumsqr(x - 1.0) + x[0] ** 4, "g": x[0] + x[1]}, "sqpmethod",
+                      ipopt_options("rule", {}))
+    solved = solvers.solve(x0=[0.0, 0.0], lbg=-1.0, ubg=0.5)
+    assert solvers.stats("sqpmethod") == solved.stats and solved.stats["success"]
+    direct = solvers.function("sqpmethod")(x0=[0.0, 0.0], lbg=-1.0, ubg=0.5)  # the function's own memory
+    np.testing.assert_allclose(solved.solution["x"], np.asarray(direct["x"]).ravel(), rtol=1e-12)

@@ -24,8 +24,9 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import casadi as ca
+import numpy as np
 
-__all__ = ["Plugin", "SQP_OPTIONS", "Solved", "Solvers", "check_plugin", "ipopt_options"]
+__all__ = ["Plugin", "SQP_OPTIONS", "Evaluation", "Solved", "Solvers", "check_plugin", "ipopt_options"]
 
 Plugin = Literal["sqpmethod", "ipopt"]
 
@@ -84,9 +85,69 @@ class Solved:
     a solver made on first use: :attr:`Solvers.build_s`).
     """
 
-    solution: dict[str, Any]
+    solution: dict[str, np.ndarray]
     stats: dict[str, Any]
     solver: str
+
+
+class Evaluation:
+    """A CasADi function called through its buffer (:meth:`casadi.Function.buffer`).
+
+    A call with numpy arrays converts each of them to a CasADi matrix and each output back,
+    ~25 us apiece: 0.4 ms of a 3 ms solve of the paper problem. The buffer reads the arrays and
+    writes the outputs in place. The buffer has its own solver memory, so its statistics are
+    :meth:`stats`, not the function's.
+
+    Parameters
+    ----------
+    function : casadi.Function
+        A function of dense inputs and outputs (an ``nlpsol`` solver).
+    """
+
+    def __init__(self, function: ca.Function) -> None:
+        self.function = function
+        self._buffer, self._evaluate = function.buffer()
+        self._names = function.name_in()
+        self._sizes = [function.nnz_in(i) for i in range(function.n_in())]
+        self._defaults = [np.full(n, function.default_in(i)) for i, n in enumerate(self._sizes)]
+        self._out_names = function.name_out()
+        self._outputs = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+        for i, out in enumerate(self._outputs):
+            # CasADi's stub asks for a size too; the binding takes it from the buffer and refuses one
+            self._buffer.set_res(i, out.data)  # type: ignore[call-arg]
+
+    def __call__(self, **arguments: Any) -> dict[str, np.ndarray]:
+        """Evaluate at ``arguments`` (by input name; a number fills its input, a missing one is the default).
+
+        Raises
+        ------
+        ValueError
+            If an argument is not an input of the function or has the wrong number of entries.
+        RuntimeError
+            What the function raises (e.g. a QP solver told to fail loudly).
+        """
+        unknown = set(arguments) - set(self._names)
+        if unknown:
+            raise ValueError(f"not an input of {self.function.name()}: {sorted(unknown)}")
+        kept = [self._input(i, arguments.get(name)) for i, name in enumerate(self._names)]
+        for i, value in enumerate(kept):  # the buffer holds pointers into them until the call returns
+            self._buffer.set_arg(i, value.data)  # type: ignore[call-arg]
+        self._evaluate()
+        return {name: out.copy() for name, out in zip(self._out_names, self._outputs, strict=True)}
+
+    def stats(self) -> dict[str, Any]:
+        """The statistics of the last call (``return_status``, ``success``, ``iter_count``, timings)."""
+        return dict(self._buffer.stats())
+
+    def _input(self, i: int, value: Any) -> np.ndarray:
+        if value is None:
+            return self._defaults[i]
+        v = np.ascontiguousarray(np.asarray(value, dtype=float).ravel(order="F"))
+        if v.size == 1 and self._sizes[i] != 1:
+            return np.full(self._sizes[i], float(v[0]))
+        if v.size != self._sizes[i]:
+            raise ValueError(f"`{self._names[i]}` has {v.size} entries, expected {self._sizes[i]}")
+        return v
 
 
 class Solvers:
@@ -121,6 +182,7 @@ class Solvers:
         self._ipopt_options = ipopt
         self._sqp_options = {"print_time": False, **(SQP_OPTIONS if sqp is None else sqp)}
         self._built: dict[str, ca.Function] = {}
+        self._evaluations: dict[str, Evaluation] = {}
         self.build_s = 0.0
         self.function(plugin)
 
@@ -130,10 +192,20 @@ class Solvers:
             t0 = time.perf_counter()
             options = self._ipopt_options if plugin == "ipopt" else self._sqp_options
             # qpOASES prints its licence banner through Python's stdout whenever a solver is built
-            with contextlib.redirect_stdout(io.StringIO()):
+            with contextlib.redirect_stdout(io.StringIO()):  # and again for the buffer's own solver memory
                 self._built[plugin] = ca.nlpsol("seaopt", plugin, self._nlp, options)
+                self._evaluations[plugin] = Evaluation(self._built[plugin])
             self.build_s += time.perf_counter() - t0
         return self._built[plugin]
+
+    def evaluation(self, plugin: str) -> Evaluation:
+        """The solver of ``plugin`` behind its call buffer (built now if it is not yet)."""
+        self.function(plugin)
+        return self._evaluations[plugin]
+
+    def stats(self, plugin: str) -> dict[str, Any]:
+        """Statistics of the last solve by ``plugin`` (through :meth:`solve`)."""
+        return self.evaluation(plugin).stats()
 
     def order(self) -> tuple[str, ...]:
         """The solvers a solve tries, first to last."""
@@ -146,11 +218,11 @@ class Solvers:
         order = self.order()
         for plugin in order:
             last = plugin == order[-1]
-            solver = self.function(plugin)
+            solver = self.evaluation(plugin)
             try:
                 solution = solver(**arguments)
                 # after a NaN in a callback the SQP leaves no status, and stats() raises
-                stats = dict(solver.stats())
+                stats = solver.stats()
             except RuntimeError:  # also a QP its solver rejects outright: the next solver tries
                 if last:
                     raise

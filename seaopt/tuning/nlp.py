@@ -375,7 +375,7 @@ class TuningNLP:
         multipliers = self.builder.multipliers(np.asarray(sol["lam_g"]), np.asarray(sol["lam_x"]))
         # IPOPT relaxes bounds by ~1e-8 internally (and does not project failed solves back)
         x = np.clip(x, lbx, ubx)
-        return self._raw(x, float(sol["f"]), str(stats.get("return_status", "unknown")),
+        return self._raw(x, float(sol["f"][0]), str(stats.get("return_status", "unknown")),
                          bool(stats.get("success", False)), int(stats.get("iter_count", -1)), elapsed, viol,
                          multipliers, None, solved.solver)
 
