@@ -90,13 +90,18 @@ class Solved:
     solver: str
 
 
+#: the statistics CasADi adds up over a memory's calls
+_COUNTERS = ("n_call_", "t_wall_", "t_proc_")
+
+
 class Evaluation:
     """A CasADi function called through its buffer (:meth:`casadi.Function.buffer`).
 
     A call with numpy arrays converts each of them to a CasADi matrix and each output back,
     ~25 us apiece: 0.4 ms of a 3 ms solve of the paper problem. The buffer reads the arrays and
     writes the outputs in place. The buffer has its own solver memory, so its statistics are
-    :meth:`stats`, not the function's.
+    :meth:`stats`, not the function's; its call counters and timers run on across calls, and
+    :meth:`stats` gives them per call.
 
     Parameters
     ----------
@@ -112,6 +117,8 @@ class Evaluation:
         self._defaults = [np.full(n, function.default_in(i)) for i, n in enumerate(self._sizes)]
         self._out_names = function.name_out()
         self._outputs = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+        self._counted: dict[str, float] = {}  # the counters as of the last call read by stats()
+        self._last: dict[str, Any] | None = None
         for i, out in enumerate(self._outputs):
             # CasADi's stub asks for a size too; the binding takes it from the buffer and refuses one
             self._buffer.set_res(i, out.data)  # type: ignore[call-arg]
@@ -132,12 +139,22 @@ class Evaluation:
         kept = [self._input(i, arguments.get(name)) for i, name in enumerate(self._names)]
         for i, value in enumerate(kept):  # the buffer holds pointers into them until the call returns
             self._buffer.set_arg(i, value.data)  # type: ignore[call-arg]
+        self._last = None
         self._evaluate()
         return {name: out.copy() for name, out in zip(self._out_names, self._outputs, strict=True)}
 
     def stats(self) -> dict[str, Any]:
-        """The statistics of the last call (``return_status``, ``success``, ``iter_count``, timings)."""
-        return dict(self._buffer.stats())
+        """The statistics of the last call (``return_status``, ``success``, ``iter_count``, timings).
+
+        The counters (``n_call_*``) and timers (``t_wall_*``, ``t_proc_*``) are those since the
+        previous call whose statistics were read.
+        """
+        if self._last is None:
+            total = dict(self._buffer.stats())
+            counters = {k: float(v) for k, v in total.items() if k.startswith(_COUNTERS)}
+            self._last = {**total, **{k: v - self._counted.get(k, 0.0) for k, v in counters.items()}}
+            self._counted = counters
+        return self._last
 
     def _input(self, i: int, value: Any) -> np.ndarray:
         if value is None:
