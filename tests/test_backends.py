@@ -152,7 +152,7 @@ def test_the_solvers_report_the_statistics_of_their_last_solve():
                       ipopt_options("rule", {}))
     solved = solvers.solve(x0=[0.0, 0.0], lbg=-1.0, ubg=0.5)
     assert solvers.stats("sqpmethod") == solved.stats and solved.stats["success"]
-    again = solvers.solve(x0=[0.0, 0.0], lbg=-1.0, ubg=0.5)  # the buffer's counters run on; these are per solve
+    again = solvers.solve(x0=[0.0, 0.0], lbg=-1.0, ubg=0.5)  # the buffer counts on; stats are per solve
     assert again.stats["n_call_nlp_hess_l"] == solved.stats["n_call_nlp_hess_l"] == solved.stats["iter_count"]
     direct = solvers.function("sqpmethod")(x0=[0.0, 0.0], lbg=-1.0, ubg=0.5)  # the function's own memory
     np.testing.assert_allclose(solved.solution["x"], np.asarray(direct["x"]).ravel(), rtol=1e-12)
