@@ -167,13 +167,13 @@ def test_refined_functions_may_answer_a_float_with_a_number_or_one_element_array
 def test_power_of_a_response_on_the_grid_and_at_a_float(load):
     """``|h|^2 - level``: numpy's ``abs(.) ** 2`` to the bit on the grid; at a float (Python's complex
     arithmetic and ``hypot``, where numpy's vector loops round differently) to 1e-13."""
-    from seaopt.loop.metrics import _power
+    from seaopt.loop.metrics import power_excess
     from seaopt.loop.responses import response_function
 
     h = response_function(lumped_spec(), "L", PREVIOUS_DESIGN, load)
     omega = MetricGrid().omega()[::97]
-    np.testing.assert_array_equal(_power(h, 1.0)(omega), np.abs(h(omega)) ** 2 - 1.0)
-    one = [_power(h, 0.0)(w) for w in omega.tolist()]
+    np.testing.assert_array_equal(power_excess(h, 1.0)(omega), np.abs(h(omega)) ** 2 - 1.0)
+    one = [power_excess(h, 0.0)(w) for w in omega.tolist()]
     assert all(type(v) is float for v in one)
     assert_allclose(one, np.abs(h(omega)) ** 2, rtol=1e-13, atol=0.0)
 

@@ -79,31 +79,25 @@ def test_numpy_matches_formulation(spec, name, design, load):
 @pytest.mark.parametrize("load", LOADS, ids=LOAD_IDS)
 @pytest.mark.parametrize("name", MAPS)
 def test_one_frequency_at_a_time_matches_the_grid(spec, name, load, delay):
-    """The scalar path of response_function (Python complex numbers) against the array path."""
+    """The scalar paths of response_function (Python complex numbers) against the array path.
+
+    A one-element array gets the value in an array; a float (what root finding asks for,
+    seaopt.loop.refine) gets the same number, to the bit, as a ``complex``.
+    """
     spec = dataclasses.replace(spec, delay=delay)
     h = response_function(spec, name, REPORT, load)
     grid = h(OMEGA[::7])
     one_by_one = np.array([h(np.array([w]))[0] for w in OMEGA[::7]])
     assert _rel(one_by_one, grid) < 1e-13
     assert h(np.array([3.0])).shape == (1,) and h(np.array([[3.0]])).shape == (1, 1)
-    with np.errstate(invalid="ignore", divide="ignore"):  # a free load is 0/0 -> nan at DC
-        at_dc = h(np.array([0.0, 1.0]))[:1]  # the raw formulas (frequency_response puts the limit there)
-        assert_allclose(h(np.array([0.0])), at_dc)  # the array path, not a ZeroDivisionError
-
-
-@pytest.mark.parametrize("delay", [0.0, 2.5e-4])
-@pytest.mark.parametrize("load", LOADS, ids=LOAD_IDS)
-@pytest.mark.parametrize("name", MAPS)
-def test_a_float_frequency_gives_the_one_element_value_as_a_complex(spec, name, load, delay):
-    """What root finding asks for (seaopt.loop.refine): the same number, without the array."""
-    spec = dataclasses.replace(spec, delay=delay)
-    h = response_function(spec, name, REPORT, load)
     for w in [*OMEGA[::31].tolist(), 1e12]:
         value = h(w)
         assert type(value) is complex
-        assert value == h(np.array([w]))[0]  # to the bit: the same complex arithmetic
-    with np.errstate(invalid="ignore", divide="ignore"):  # DC and infinity: the array path's values
-        for w in (0.0, math.inf):
+        assert value == h(np.array([w]))[0]  # the same complex arithmetic
+    with np.errstate(invalid="ignore", divide="ignore"):  # a free load is 0/0 -> nan at DC
+        at_dc = h(np.array([0.0, 1.0]))[:1]  # the raw formulas (frequency_response puts the limit there)
+        assert_allclose(h(np.array([0.0])), at_dc)  # the array path, not a ZeroDivisionError
+        for w in (0.0, math.inf):  # a float there: the array path's value
             np.testing.assert_array_equal(np.array([h(w)]), h(np.array([w])))
 
 

@@ -24,7 +24,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..loop.controller import Design
-from ..loop.metrics import MetricGrid, bandwidth
+from ..loop.metrics import MetricGrid, bandwidth, power_excess
 from ..loop.model import Load
 from ..loop.refine import crossings
 from ..loop.responses import LoopSpec, dc_value, response_function
@@ -57,11 +57,7 @@ def dip_bottom(spec: LoopSpec, design: Design, load: Load, below: float) -> floa
     from scipy.optimize import minimize_scalar
 
     half = 0.5 * abs(dc_value(spec, "H_ry", design, load)) ** 2
-    h_ry = response_function(spec, "H_ry", design, load)
-
-    def excess(w: Any) -> Any:
-        m = abs(h_ry(w))  # an array on the grid, a float while refining (seaopt.loop.refine)
-        return m * m - half
+    excess = power_excess(response_function(spec, "H_ry", design, load), half)
 
     found = crossings(excess, MetricGrid(omega_min=min(1e-3, 1e-3 * below), omega_max=below).omega())
     if len(found) < 2:

@@ -39,6 +39,7 @@ __all__ = [
     "ScenarioMetrics",
     "stability",
     "margins",
+    "power_excess",
     "bandwidth",
     "transparency_crossover",
     "scenario_metrics",
@@ -135,8 +136,11 @@ class Crossover:
     dm_s: float
 
 
-def _power(h: Response, level: float) -> Response:
-    """``|h|^2 - level`` of an array or of one frequency (``m * m``, the bits of numpy's ``** 2``)."""
+def power_excess(h: Response, level: float) -> Response:
+    """``|h|^2 - level`` of an array or of one frequency (``m * m``, the bits of numpy's ``** 2``).
+
+    What :func:`seaopt.loop.refine.crossings` root-finds for a level crossing of ``|h|``.
+    """
     def g(w: Any) -> Any:
         m = abs(h(w))
         return m * m - level
@@ -151,7 +155,7 @@ def margins(
     ``values``: ``L(omega)`` when the caller has it already.
     """
     on_grid = L(omega) if values is None else values
-    gains = crossings(_power(L, 1.0), omega, np.abs(on_grid) ** 2 - 1.0)
+    gains = crossings(power_excess(L, 1.0), omega, np.abs(on_grid) ** 2 - 1.0)
     cross = []
     for w in gains:
         theta = float(np.angle(at(L, w)))
@@ -173,7 +177,7 @@ def bandwidth(H_ry: Response, dc: float, omega: np.ndarray, values: np.ndarray |
     if not math.isfinite(dc) or dc == 0.0:
         return math.nan
     level = 0.5 * dc * dc
-    found = crossings(_power(H_ry, level), omega,
+    found = crossings(power_excess(H_ry, level), omega,
                       None if values is None else np.abs(values) ** 2 - level)
     return found[0] if found else math.nan
 
@@ -183,7 +187,7 @@ def transparency_crossover(H_qly: Response, omega: np.ndarray, values: np.ndarra
 
     ``values``: ``H_qly(omega)`` when the caller has it already.
     """
-    found = crossings(_power(H_qly, 1.0), omega,
+    found = crossings(power_excess(H_qly, 1.0), omega,
                       None if values is None else np.abs(values) ** 2 - 1.0)
     return found[0] if found else math.nan
 
