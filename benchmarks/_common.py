@@ -27,8 +27,9 @@ __all__ = ["machine", "finished", "host", "speed_probe", "QUIET_PROBE_MS", "git_
 HERE = Path(__file__).resolve().parent
 
 
-#: the fastest :func:`speed_probe` seen on this project's 2-core machine (2026-12-24) [ms]; its host is
-#: shared, and within the same hour the probe took from 39 to 116 ms with nothing else running here
+#: a reference :func:`speed_probe` [ms]: the fastest seen on this project's 2-core machine when it was
+#: set (2026-12-24; 35 ms once since); its host is shared, and within one hour the probe took from 39
+#: to 116 ms with nothing else running here
 QUIET_PROBE_MS = 39.0
 
 
@@ -52,8 +53,8 @@ def host(m: dict[str, Any]) -> str:
     probe, end = m["speed_probe_ms"], m.get("speed_probe_end_ms")
     at_end = "" if end is None else f", {end:.0f} ms at the end"
     return (f"{m['cpu']}, {m['cores']} cores, load average {m['load_average'][0]:.2f} at start, speed probe "
-            f"{probe:.0f} ms at the start{at_end} (the fastest seen here: {QUIET_PROBE_MS:.0f} ms; "
-            f"{max(probe, end or probe) / QUIET_PROBE_MS:.2f}x it at the slowest)")
+            f"{probe:.0f} ms at the start{at_end} (reference {QUIET_PROBE_MS:.0f} ms, the fastest seen when "
+            f"it was set; {max(probe, end or probe) / QUIET_PROBE_MS:.2f}x it at the slowest)")
 
 
 def finished(m: dict[str, Any]) -> dict[str, Any]:
