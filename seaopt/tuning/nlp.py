@@ -191,9 +191,7 @@ class TuningNLP:
         # one expression graph with its common subexpressions merged (the scenarios and goals
         # share responses): a quarter fewer instructions in the Hessian, the same values
         fg = ca.cse(ca.vertcat(f, *g))
-        f = fg[0]
-        nlp = {"x": x, "p": p, "f": f, "g": fg[1:]}
-        self._nlp = nlp
+        self._nlp = nlp = {"x": x, "p": p, "f": fg[0], "g": fg[1:]}
         self.solvers = Solvers(nlp, self.plugin, ipopt_options_of(st.mode, ipopt_options),
                                self._plugin_options, self._fallback)
         self._lbg = np.concatenate(lbg) if lbg else np.zeros(0)
